@@ -1,0 +1,1 @@
+//! Benchmarks of Tessera's engine; see `benches/`.

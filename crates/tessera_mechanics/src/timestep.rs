@@ -1,0 +1,320 @@
+//! The critical time step of the explicit schemes.
+//!
+//! For the paper's Verlet with lagged velocities, one degree of freedom with
+//! stiffness k, mass m and damping c is stable iff `omega^2 dt^2 + 2 (c/m) dt < 4`,
+//! i.e. `dt < (2/omega)(sqrt(1 + xi^2) - xi)` with `xi = c / (2 sqrt(k m))`
+//! ([`lagged_damping_limit`]). Two estimates apply it:
+//!
+//! * per interacting *pair type* ([`pair_type_critical_step`]): every pair of kinds
+//!   present in the scene (and every wall), with the reduced mass, the largest
+//!   tangent stiffness up to an overlap cap, and the pair's damping;
+//! * per *particle* of the current configuration ([`configuration_critical_step`]):
+//!   Gershgorin bounds on the mass-normalised stiffness and drag matrices, which
+//!   account for many contacts at once.
+//!
+//! The critical step of a simulation is the smaller of the two.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use tessera_core::{KindId, Real};
+use tessera_spatial::{CHUNK, VerletList};
+
+use crate::{InteractionTable, PackedParticles, PairLaw, Relation, Wall, kernel::direction, law::equivalent_radius};
+
+/// Whether the dynamics are second order (inertial) or first order (overdamped).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Dynamics {
+    /// `m a = F`: the Verlet schemes.
+    Inertial,
+    /// `(gamma + beta) v = F + beta * mean neighbour velocity`: the overdamped scheme.
+    Overdamped,
+}
+
+/// Mass and drag of one kind, as the estimates need them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KindInertia {
+    /// Mass, kg; infinite for fixed kinds.
+    pub mass: Real,
+    /// Relative drag beta, kg/s.
+    pub drag: Real,
+    /// Absolute medium drag gamma, kg/s.
+    pub medium_drag: Real,
+}
+
+impl KindInertia {
+    fn mobile(&self) -> bool {
+        self.mass.is_finite()
+    }
+}
+
+/// Where the critical step comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CriticalSource {
+    /// Nothing constrains the step (no interaction, no drag).
+    Unconstrained,
+    /// A pair of kinds (or a kind against a wall) at the overlap cap.
+    PairType {
+        /// The particle kind.
+        kind: KindId,
+        /// The other kind; for a wall, the wall's kind.
+        other: KindId,
+        /// Whether `other` is a wall.
+        wall: bool,
+    },
+    /// A particle of the current configuration (packed index) and its stiffest neighbour.
+    Particle {
+        /// Packed index of the particle.
+        index: usize,
+        /// Packed index of its stiffest neighbour, if any.
+        partner: Option<usize>,
+    },
+}
+
+/// A critical step and where it comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CriticalStep {
+    /// The critical step, s (infinite when unconstrained).
+    pub dt: Real,
+    /// What sets it.
+    pub source: CriticalSource,
+}
+
+impl CriticalStep {
+    /// No constraint.
+    pub fn unconstrained() -> Self {
+        Self { dt: Real::INFINITY, source: CriticalSource::Unconstrained }
+    }
+
+    /// The smaller of two steps (the first on a tie).
+    pub fn min(self, other: Self) -> Self {
+        if other.dt < self.dt { other } else { self }
+    }
+}
+
+/// Stability limit of Verlet with lagged damping: `omega^2 dt^2 + 2 zeta dt < 4`,
+/// solved as `dt = 4 / (zeta + sqrt(zeta^2 + 4 omega^2))`, which equals
+/// `(2/omega)(sqrt(1 + xi^2) - xi)` with `xi = zeta / (2 omega)` and stays finite
+/// for `omega = 0` (`2 / zeta`). `zeta = c/m` is the damping rate, 1/s.
+///
+/// ```
+/// use tessera_mechanics::timestep::lagged_damping_limit;
+/// assert!((lagged_damping_limit(1.0, 0.0) - 2.0).abs() < 1e-15);
+/// assert!((lagged_damping_limit(1.0, 2.0) - 0.828_427_124_746_19).abs() < 1e-12); // xi = 1
+/// ```
+pub fn lagged_damping_limit(omega_squared: Real, zeta: Real) -> Real {
+    let denominator = zeta + (zeta * zeta + 4.0 * omega_squared).sqrt();
+    if denominator > 0.0 { 4.0 / denominator } else { Real::INFINITY }
+}
+
+/// The critical step of one pair of bodies with stiffness `k` and the given
+/// inertia (an infinite mass is a fixed body or a wall).
+pub fn pair_critical_step(dynamics: Dynamics, k: Real, i: &KindInertia, j: &KindInertia) -> Real {
+    let inv = |m: Real| if m.is_finite() { 1.0 / m } else { 0.0 };
+    match dynamics {
+        Dynamics::Inertial => {
+            let omega2 = k * (inv(i.mass) + inv(j.mass));
+            let zeta = (i.drag + i.medium_drag) * inv(i.mass) + (j.drag + j.medium_drag) * inv(j.mass);
+            lagged_damping_limit(omega2, zeta)
+        }
+        Dynamics::Overdamped => {
+            let inv_g = |b: &KindInertia| if b.mobile() { 1.0 / (b.drag + b.medium_drag) } else { 0.0 };
+            let rate = k * (inv_g(i) + inv_g(j));
+            if rate > 0.0 { 2.0 / rate } else { Real::INFINITY }
+        }
+    }
+}
+
+/// What the pair-type estimate needs to know about the scene.
+#[derive(Clone, Copy, Debug)]
+pub struct SceneExtent<'a, const D: usize> {
+    /// Largest radius of the particles of each kind present; `None` for an absent kind.
+    pub max_radius: &'a [Option<Real>],
+    /// Mass and drag per kind.
+    pub inertia: &'a [KindInertia],
+    /// The scene's walls.
+    pub walls: &'a [Wall<D>],
+    /// The overlap cap: the largest overlap assumed, as a fraction of the smaller radius.
+    pub overlap_cap: Real,
+}
+
+/// The pair-type estimate: the smallest critical step over every interacting pair
+/// of kinds present in the scene and every (kind, wall) pair, with the tangent
+/// stiffness at the overlap cap `alpha_max = cap * min(R_I, R_J)`.
+pub fn pair_type_critical_step<L: PairLaw, const D: usize>(
+    law: &L,
+    table: &InteractionTable<L>,
+    dynamics: Dynamics,
+    scene: &SceneExtent<D>,
+) -> CriticalStep {
+    let mut best = CriticalStep::unconstrained();
+    let present: Vec<(usize, Real)> = scene.max_radius.iter().enumerate().filter_map(|(k, r)| r.map(|r| (k, r))).collect();
+    let stiffest = |i: usize, j: usize, r_star: Real, alpha_max: Real| {
+        let mut k: Real = 0.0;
+        for relation in [Relation::SameCell, Relation::OtherCell] {
+            for (p, q) in [(i, j), (j, i)] {
+                if let Some(c) = table.get_packed(p as u16, q as u16, relation) {
+                    k = k.max(law.max_stiffness(c, alpha_max, r_star));
+                }
+            }
+        }
+        k
+    };
+    for (n, &(i, ri)) in present.iter().enumerate() {
+        for &(j, rj) in &present[n..] {
+            if table.pair_range(i as u16, j as u16).is_none() {
+                continue;
+            }
+            let (mi, mj) = (&scene.inertia[i], &scene.inertia[j]);
+            if !mi.mobile() && !mj.mobile() {
+                continue;
+            }
+            let k = stiffest(i, j, equivalent_radius(ri, rj), scene.overlap_cap * ri.min(rj));
+            let dt = pair_critical_step(dynamics, k, mi, mj);
+            best = best.min(CriticalStep {
+                dt,
+                source: CriticalSource::PairType { kind: KindId(i as u16), other: KindId(j as u16), wall: false },
+            });
+        }
+        for wall in scene.walls {
+            let Some(c) = table.get_packed(i as u16, wall.kind.0, Relation::OtherCell) else {
+                continue;
+            };
+            let fixed = KindInertia { mass: Real::INFINITY, drag: 0.0, medium_drag: 0.0 };
+            let k = law.max_stiffness(c, scene.overlap_cap * ri, ri);
+            let dt = pair_critical_step(dynamics, k, &scene.inertia[i], &fixed);
+            best = best.min(CriticalStep {
+                dt,
+                source: CriticalSource::PairType { kind: KindId(i as u16), other: wall.kind, wall: true },
+            });
+        }
+    }
+    best
+}
+
+/// The configuration estimate: for each mobile particle, Gershgorin bounds on the
+/// mass-normalised stiffness (tangent stiffness at the current overlaps) and drag
+/// matrices, combined through [`lagged_damping_limit`] (inertial) or `2 / lambda`
+/// (overdamped). Deterministic on any thread count.
+pub fn configuration_critical_step<L: PairLaw, const D: usize>(
+    law: &L,
+    table: &InteractionTable<L>,
+    dynamics: Dynamics,
+    p: &PackedParticles<D>,
+    list: &VerletList,
+    scene: &SceneExtent<D>,
+    t: Real,
+) -> CriticalStep {
+    let per_chunk: Vec<CriticalStep> = (0..p.len().div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|chunk| {
+            let mut best = CriticalStep::unconstrained();
+            for i in chunk * CHUNK..((chunk + 1) * CHUNK).min(p.len()) {
+                best = best.min(particle_critical_step(law, table, dynamics, p, list, scene, t, i));
+            }
+            best
+        })
+        .collect();
+    per_chunk.into_iter().fold(CriticalStep::unconstrained(), CriticalStep::min)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn particle_critical_step<L: PairLaw, const D: usize>(
+    law: &L,
+    table: &InteractionTable<L>,
+    dynamics: Dynamics,
+    p: &PackedParticles<D>,
+    list: &VerletList,
+    scene: &SceneExtent<D>,
+    t: Real,
+    i: usize,
+) -> CriticalStep {
+    let me = scene.inertia[p.kind[i] as usize];
+    if !me.mobile() {
+        return CriticalStep::unconstrained();
+    }
+    // (stiffness k_IJ, other body's inertia if mobile)
+    let mut contacts: Vec<(Real, Option<KindInertia>, Option<usize>)> = Vec::new();
+    let ri = p.radius[i];
+    for &j in list.neighbours(i) {
+        let j = j as usize;
+        let Some(c) = table.get_packed(p.kind[i], p.kind[j], Relation::of(p.cell[i], p.cell[j])) else {
+            continue;
+        };
+        let rj = p.radius[j];
+        let (_, r) = direction(p.position[j] - p.position[i], p.id[i], p.id[j]);
+        let alpha = ri + rj - r;
+        if alpha < -law.range(c) {
+            continue;
+        }
+        let other = scene.inertia[p.kind[j] as usize];
+        let k = law.max_stiffness(c, alpha, equivalent_radius(ri, rj));
+        contacts.push((k, other.mobile().then_some(other), Some(j)));
+    }
+    for wall in scene.walls {
+        let Some(c) = table.get_packed(p.kind[i], wall.kind.0, Relation::OtherCell) else {
+            continue;
+        };
+        let alpha = ri - wall.signed_distance(&p.position[i], t);
+        if alpha < -law.range(c) {
+            continue;
+        }
+        contacts.push((law.max_stiffness(c, alpha, ri), None, None));
+    }
+    let n = contacts.len() as Real;
+    let stiffness_sum: Real = contacts.iter().map(|c| c.0).sum();
+    let partner = contacts
+        .iter()
+        .filter(|c| c.2.is_some())
+        .fold(None::<(Real, usize)>, |best, c| match best {
+            Some((k, _)) if k >= c.0 => best,
+            _ => Some((c.0, c.2.unwrap_or(0))),
+        })
+        .map(|(_, j)| j);
+    let drag = if contacts.is_empty() { 0.0 } else { me.drag };
+    let dt = match dynamics {
+        Dynamics::Inertial => {
+            let mut lambda = stiffness_sum / me.mass;
+            let mut zeta = (drag + me.medium_drag) / me.mass;
+            for (k, other, _) in &contacts {
+                if let Some(o) = other {
+                    let scale = 1.0 / (me.mass * o.mass).sqrt();
+                    lambda += k * scale;
+                    zeta += drag / n * scale;
+                }
+            }
+            lagged_damping_limit(lambda, zeta)
+        }
+        Dynamics::Overdamped => {
+            let g = drag + me.medium_drag;
+            let mut lambda = stiffness_sum / g;
+            for (k, other, _) in &contacts {
+                if let Some(o) = other {
+                    lambda += k / (g * (o.drag + o.medium_drag)).sqrt();
+                }
+            }
+            if lambda > 0.0 { 2.0 / lambda } else { Real::INFINITY }
+        }
+    };
+    CriticalStep { dt, source: CriticalSource::Particle { index: i, partner } }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lagged_limit_matches_the_bisection_table() {
+        // notes/science.md section 3.3: xi = 0, 0.1, 1, 10 with m = k = 1 (zeta = 2 xi)
+        for (xi, expected) in [(0.0, 2.0), (0.1, 1.809_975_124_224_178), (1.0, 0.828_427_124_746_190), (10.0, 0.099_751_242_241_779)] {
+            let dt = lagged_damping_limit(1.0, 2.0 * xi);
+            assert!((dt - expected).abs() <= 1e-12 * expected, "xi {xi}: {dt}");
+        }
+    }
+
+    #[test]
+    fn overdamped_pair_limit_is_g_over_k() {
+        let body = KindInertia { mass: 1.0, drag: 0.0, medium_drag: 3.0 };
+        assert_eq!(pair_critical_step(Dynamics::Overdamped, 2.0, &body, &body), 1.5);
+    }
+}

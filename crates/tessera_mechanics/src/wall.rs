@@ -1,0 +1,153 @@
+//! Walls and plates: spheres of infinite radius, i.e. planes.
+//!
+//! A wall is a plane with a unit normal pointing towards the particles, moving at
+//! a prescribed velocity. A particle of kind I interacts with a wall of kind W
+//! through the interaction table entry (I, W) with `R_IJ = R_I` (eq 5 with
+//! `R_J -> infinity`) and overlap `alpha = R_I - distance to the plane`. Each wall
+//! records its reaction: minus the sum of the forces it exerts on the particles.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use tessera_core::{KindId, Real, Vector};
+use tessera_spatial::CHUNK;
+
+use crate::{PackedParticles, PairLaw, PairSum, Relation, kernel::ForceModel};
+
+/// A plane wall or plate.
+///
+/// ```
+/// use tessera_core::{KindId, Vector};
+/// use tessera_mechanics::Wall;
+/// let floor = Wall::<2>::fixed("floor", KindId(5), Vector::new(0.0, 1.0), Vector::zeros());
+/// assert_eq!(floor.signed_distance(&Vector::new(3.0, 2.0), 0.0), 2.0);
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wall<const D: usize> {
+    /// Name, for outputs.
+    pub name: String,
+    /// The wall's kind (e.g. `P` for a plate, `BM` for a basement membrane).
+    pub kind: KindId,
+    /// Unit normal pointing towards the particles.
+    pub normal: Vector<D>,
+    /// A point of the plane at t = 0, m.
+    pub origin: Vector<D>,
+    /// Prescribed velocity, m/s.
+    pub velocity: Vector<D>,
+    /// Whether the wall counts as a neighbour in the relative drag of eq 11
+    /// (a plate is a sphere of infinite radius, so by default it does).
+    pub drag: bool,
+}
+
+/// A wall's reaction force, split into its contact and drag parts, N.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallReaction<const D: usize> {
+    /// Minus the sum of the pair-law forces on the particles.
+    pub contact: Vector<D>,
+    /// Minus the sum of the drag forces on the particles.
+    pub drag: Vector<D>,
+}
+
+impl<const D: usize> Default for WallReaction<D> {
+    fn default() -> Self {
+        Self { contact: Vector::zeros(), drag: Vector::zeros() }
+    }
+}
+
+impl<const D: usize> WallReaction<D> {
+    /// Contact plus drag.
+    pub fn total(&self) -> Vector<D> {
+        self.contact + self.drag
+    }
+}
+
+impl<const D: usize> Wall<D> {
+    /// A fixed wall through `origin` with normal `normal` (normalised here).
+    pub fn fixed(name: &str, kind: KindId, normal: Vector<D>, origin: Vector<D>) -> Self {
+        Self { name: name.into(), kind, normal: normal.normalize(), origin, velocity: Vector::zeros(), drag: true }
+    }
+
+    /// The same wall moving at `velocity`.
+    pub fn moving(mut self, velocity: Vector<D>) -> Self {
+        self.velocity = velocity;
+        self
+    }
+
+    /// A point of the plane at time `t`.
+    #[inline]
+    pub fn position_at(&self, t: Real) -> Vector<D> {
+        self.origin + self.velocity * t
+    }
+
+    /// Distance of `x` from the plane at time `t`, positive on the particles' side.
+    #[inline]
+    pub fn signed_distance(&self, x: &Vector<D>, t: Real) -> Real {
+        (x - self.position_at(t)).dot(&self.normal)
+    }
+}
+
+/// Adds the wall forces at time `t` to `sums` (and, with drag, counts the walls
+/// as neighbours); returns each wall's reaction. `beta[kind]` is the drag factor
+/// and `velocity` in `p` the drag velocity. Reductions run over fixed chunks in a
+/// fixed order, so reactions are bit-identical on any thread count.
+pub fn wall_forces<L: PairLaw, const D: usize>(
+    model: &ForceModel<L>,
+    walls: &[Wall<D>],
+    t: Real,
+    p: &PackedParticles<D>,
+    sums: &mut [PairSum<D>],
+) -> Vec<WallReaction<D>> {
+    let ForceModel { law, table, beta, drag, contact } = *model;
+    if walls.is_empty() {
+        return Vec::new();
+    }
+    let partials: Vec<Vec<WallReaction<D>>> = sums
+        .par_chunks_mut(CHUNK)
+        .enumerate()
+        .map(|(chunk, sums)| {
+            let mut reactions = vec![WallReaction::<D>::default(); walls.len()];
+            let mut in_range = Vec::with_capacity(walls.len());
+            for (k, sum) in sums.iter_mut().enumerate() {
+                let i = chunk * CHUNK + k;
+                in_range.clear();
+                for (w, wall) in walls.iter().enumerate() {
+                    let Some(c) = table.get_packed(p.kind[i], wall.kind.0, Relation::OtherCell) else {
+                        continue;
+                    };
+                    let ri = p.radius[i];
+                    let alpha = ri - wall.signed_distance(&p.position[i], t);
+                    if alpha < -law.range(c) {
+                        continue;
+                    }
+                    let f = wall.normal * -law.force(c, alpha, ri);
+                    sum.force += f;
+                    reactions[w].contact -= f;
+                    if contact && alpha >= 0.0 {
+                        sum.contact += f.norm();
+                    }
+                    if drag && wall.drag {
+                        in_range.push(w);
+                    }
+                }
+                if drag && !in_range.is_empty() {
+                    sum.neighbours += in_range.len() as u32;
+                    let per_neighbour = beta[p.kind[i] as usize] / sum.neighbours as Real;
+                    for &w in &in_range {
+                        sum.velocity_sum += walls[w].velocity;
+                        // eq 8 for J = the wall: D_IJ = -(beta_I / n_I)(v_I - v_J)
+                        reactions[w].drag += (p.velocity[i] - walls[w].velocity) * per_neighbour;
+                    }
+                }
+            }
+            reactions
+        })
+        .collect();
+    let mut total = vec![WallReaction::<D>::default(); walls.len()];
+    for chunk in partials {
+        for (t, r) in total.iter_mut().zip(chunk) {
+            t.contact += r.contact;
+            t.drag += r.drag;
+        }
+    }
+    total
+}

@@ -1,0 +1,506 @@
+//! Assembling a simulation: kinds, law, interactions, integrator, time step,
+//! particles, walls and plugins.
+
+use bevy_ecs::{
+    schedule::{IntoScheduleConfigs, Schedule},
+    system::ScheduleSystem,
+    world::World,
+};
+use serde::{Deserialize, Serialize};
+use tessera_core::{
+    CellId, CellMember, ContactForce, Force, Kind, KindId, KindRegistry, ParameterError, Particle, ParticleId, Position,
+    Radius, Real, Vector, Velocity, math::assert_supported_dimension,
+};
+use tessera_integrate::{Guard, Integrator, KindMotion};
+use tessera_mechanics::{
+    CriticalStep, InteractionSpec, InteractionTable, PairLaw, PaperLaw, Wall,
+    timestep::{KindInertia, SceneExtent, pair_type_critical_step},
+};
+use tessera_spatial::{SkinTracker, VerletList};
+
+use crate::{
+    Sim, TesseraSet,
+    resources::{Clock, Halt, Model, Neighbourhood, Packed, Settings, WallSet},
+    schedule::step_schedule,
+    systems,
+};
+
+/// How the time step is chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum TimeStep {
+    /// `dt = safety * critical step`.
+    Auto {
+        /// The safety factor, in (0, 1].
+        safety: Real,
+    },
+    /// A fixed step, checked against the critical step.
+    Fixed {
+        /// The step, s.
+        dt: Real,
+    },
+}
+
+/// The time-step policy.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeStepPolicy {
+    /// How dt is chosen.
+    pub step: TimeStep,
+    /// Largest overlap the pair-type estimate assumes, as a fraction of the smaller radius.
+    pub overlap_cap: Real,
+    /// Re-check the critical step of the current configuration at every
+    /// neighbour-list rebuild and halt when dt exceeds it.
+    pub recheck: bool,
+    /// Allow dt above the critical step (for stability studies; the run may blow up,
+    /// and the guard then halts it).
+    pub allow_above_critical: bool,
+}
+
+impl Default for TimeStepPolicy {
+    fn default() -> Self {
+        Self { step: TimeStep::Auto { safety: 0.5 }, overlap_cap: 0.2, recheck: true, allow_above_critical: false }
+    }
+}
+
+impl TimeStepPolicy {
+    /// `dt = safety * critical`.
+    pub fn auto(safety: Real) -> Self {
+        Self { step: TimeStep::Auto { safety }, ..Self::default() }
+    }
+
+    /// A fixed `dt`, checked against the critical step.
+    pub fn fixed(dt: Real) -> Self {
+        Self { step: TimeStep::Fixed { dt }, ..Self::default() }
+    }
+}
+
+/// A particle to create.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParticleSpec<const D: usize> {
+    /// Its kind.
+    pub kind: KindId,
+    /// Position, m.
+    pub position: Vector<D>,
+    /// Initial velocity, m/s.
+    pub velocity: Vector<D>,
+    /// Radius, m; the kind's default when `None`.
+    pub radius: Option<Real>,
+    /// The cell it belongs to.
+    pub cell: Option<CellId>,
+}
+
+impl<const D: usize> ParticleSpec<D> {
+    /// A particle of `kind` at rest at `position`, with the kind's radius.
+    pub fn new(kind: KindId, position: Vector<D>) -> Self {
+        Self { kind, position, velocity: Vector::zeros(), radius: None, cell: None }
+    }
+
+    /// With an initial velocity, m/s.
+    pub fn with_velocity(mut self, velocity: Vector<D>) -> Self {
+        self.velocity = velocity;
+        self
+    }
+
+    /// With its own radius, m.
+    pub fn with_radius(mut self, radius: Real) -> Self {
+        self.radius = Some(radius);
+        self
+    }
+
+    /// As a member of `cell`.
+    pub fn in_cell(mut self, cell: CellId) -> Self {
+        self.cell = Some(cell);
+        self
+    }
+}
+
+/// Why a simulation could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum BuildError {
+    /// A parameter is out of range.
+    #[error(transparent)]
+    Parameter(#[from] ParameterError),
+    /// The fixed step exceeds the critical step.
+    #[error("time_step.dt: {dt:.6e} s exceeds the critical step {critical:.6e} s set by {source_text}")]
+    AboveCritical {
+        /// The requested step, s.
+        dt: Real,
+        /// The critical step, s.
+        critical: Real,
+        /// What sets the critical step, in words.
+        source_text: String,
+    },
+    /// Nothing constrains an automatic step.
+    #[error("time_step: nothing constrains an automatic step (no interacting particles); give a fixed dt")]
+    Unconstrained,
+}
+
+/// Extends a simulation under construction: adds systems, resources, kinds.
+///
+/// Closures are plugins:
+/// ```
+/// use tessera_sim::{SimBuilder, TesseraSet};
+/// fn count_steps() {}
+/// let builder = SimBuilder::<2>::new().add_plugin(|b: &mut SimBuilder<2>| {
+///     b.add_systems(TesseraSet::Observe, count_steps);
+/// });
+/// ```
+pub trait Plugin<const D: usize, L: PairLaw> {
+    /// Adds what the plugin provides to `builder`.
+    fn build(&self, builder: &mut SimBuilder<D, L>);
+}
+
+impl<const D: usize, L: PairLaw, F: Fn(&mut SimBuilder<D, L>)> Plugin<D, L> for F {
+    fn build(&self, builder: &mut SimBuilder<D, L>) {
+        self(builder)
+    }
+}
+
+type Deferred = Box<dyn FnOnce(&mut World, &mut Schedule)>;
+
+/// Builds a [`Sim`]. Every setting has a default: the paper's kinds (Table 2),
+/// Table 1 interactions, the paper's law and Verlet, an automatic step at safety 0.5.
+pub struct SimBuilder<const D: usize, L: PairLaw = PaperLaw> {
+    kinds: KindRegistry,
+    law: L,
+    interactions: InteractionSpec<L::Override>,
+    integrator: Integrator,
+    time_step: TimeStepPolicy,
+    guard: Guard,
+    skin: Option<Real>,
+    threads: usize,
+    track_contact: bool,
+    particles: Vec<ParticleSpec<D>>,
+    walls: Vec<Wall<D>>,
+    deferred: Vec<Deferred>,
+}
+
+impl<const D: usize> SimBuilder<D, PaperLaw> {
+    /// The paper's model: its kinds, Table 1 and eqs 1-12.
+    pub fn new() -> Self {
+        Self::with_law(PaperLaw::default(), InteractionSpec::paper())
+    }
+}
+
+impl<const D: usize> Default for SimBuilder<D, PaperLaw> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
+    /// A builder for another pair law, with its interaction matrix.
+    pub fn with_law(law: L, interactions: InteractionSpec<L::Override>) -> Self {
+        const { assert_supported_dimension::<D>() };
+        Self {
+            kinds: KindRegistry::paper(),
+            law,
+            interactions,
+            integrator: Integrator::default(),
+            time_step: TimeStepPolicy::default(),
+            guard: Guard::default(),
+            skin: None,
+            threads: 0,
+            track_contact: false,
+            particles: Vec::new(),
+            walls: Vec::new(),
+            deferred: Vec::new(),
+        }
+    }
+
+    /// Replaces the kind registry.
+    pub fn kinds(mut self, kinds: KindRegistry) -> Self {
+        self.kinds = kinds;
+        self
+    }
+
+    /// The kind registry, to register kinds.
+    pub fn kinds_mut(&mut self) -> &mut KindRegistry {
+        &mut self.kinds
+    }
+
+    /// Replaces the pair law.
+    pub fn law(mut self, law: L) -> Self {
+        self.law = law;
+        self
+    }
+
+    /// Replaces the interaction matrix.
+    pub fn interactions(mut self, interactions: InteractionSpec<L::Override>) -> Self {
+        self.interactions = interactions;
+        self
+    }
+
+    /// The integration scheme.
+    pub fn integrator(mut self, integrator: Integrator) -> Self {
+        self.integrator = integrator;
+        self
+    }
+
+    /// The time-step policy.
+    pub fn time_step(mut self, policy: TimeStepPolicy) -> Self {
+        self.time_step = policy;
+        self
+    }
+
+    /// The guard's limits.
+    pub fn guard(mut self, guard: Guard) -> Self {
+        self.guard = guard;
+        self
+    }
+
+    /// The Verlet-list skin, m (default: 0.3 x the smallest particle radius).
+    pub fn skin(mut self, skin: Real) -> Self {
+        self.skin = Some(skin);
+        self
+    }
+
+    /// Worker threads (0: one per core).
+    pub fn threads(mut self, threads: usize) -> Self {
+        self.threads = threads;
+        self
+    }
+
+    /// Compute per-particle contact-force magnitudes ([`ContactForce`]).
+    pub fn track_contact_force(mut self, on: bool) -> Self {
+        self.track_contact = on;
+        self
+    }
+
+    /// Adds a particle; ids are given in the order of addition.
+    pub fn add_particle(&mut self, particle: ParticleSpec<D>) -> &mut Self {
+        self.particles.push(particle);
+        self
+    }
+
+    /// Adds a wall or plate.
+    pub fn add_wall(&mut self, wall: Wall<D>) -> &mut Self {
+        self.walls.push(wall);
+        self
+    }
+
+    /// Applies a plugin.
+    pub fn add_plugin(mut self, plugin: impl Plugin<D, L>) -> Self {
+        plugin.build(&mut self);
+        self
+    }
+
+    /// Adds systems to one of the step's sets.
+    pub fn add_systems<M>(&mut self, set: TesseraSet, systems: impl IntoScheduleConfigs<ScheduleSystem, M> + 'static) -> &mut Self {
+        self.deferred.push(Box::new(move |_, schedule| {
+            schedule.add_systems(systems.in_set(set));
+        }));
+        self
+    }
+
+    /// Inserts a resource (a rule's parameters or state).
+    pub fn insert_resource<R: bevy_ecs::resource::Resource>(&mut self, resource: R) -> &mut Self {
+        self.deferred.push(Box::new(move |world, _| {
+            world.insert_resource(resource);
+        }));
+        self
+    }
+
+    fn validate(&self) -> Result<(), ParameterError> {
+        let finite = |v: &Vector<D>| v.iter().all(|c| c.is_finite());
+        for (i, p) in self.particles.iter().enumerate() {
+            if self.kinds.try_get(p.kind).is_none() {
+                return Err(ParameterError::new(format!("particles[{i}].kind"), p.kind.0, "names no registered kind"));
+            }
+            if !finite(&p.position) {
+                return Err(ParameterError::new(format!("particles[{i}].position"), format!("{:?}", p.position.as_slice()), "must be finite"));
+            }
+            if !finite(&p.velocity) {
+                return Err(ParameterError::new(format!("particles[{i}].velocity"), format!("{:?}", p.velocity.as_slice()), "must be finite"));
+            }
+            if let Some(r) = p.radius
+                && !(r.is_finite() && r > 0.0)
+            {
+                return Err(ParameterError::new(format!("particles[{i}].radius"), r, "must be finite and > 0"));
+            }
+        }
+        for (w, wall) in self.walls.iter().enumerate() {
+            if self.kinds.try_get(wall.kind).is_none() {
+                return Err(ParameterError::new(format!("walls[{w}].kind"), wall.kind.0, "names no registered kind"));
+            }
+            if !((wall.normal.norm() - 1.0).abs() < 1e-9) {
+                return Err(ParameterError::new(format!("walls[{w}].normal"), format!("{:?}", wall.normal.as_slice()), "must be a unit vector"));
+            }
+            if !finite(&wall.origin) || !finite(&wall.velocity) {
+                return Err(ParameterError::new(format!("walls[{w}].origin"), format!("{:?}", wall.origin.as_slice()), "origin and velocity must be finite"));
+            }
+        }
+        let t = &self.time_step;
+        match t.step {
+            TimeStep::Auto { safety } if !(safety > 0.0 && safety <= 1.0) => {
+                return Err(ParameterError::new("time_step.safety", safety, "must lie in (0, 1]"));
+            }
+            TimeStep::Fixed { dt } if !(dt.is_finite() && dt > 0.0) => {
+                return Err(ParameterError::new("time_step.dt", dt, "must be finite and > 0"));
+            }
+            _ => {}
+        }
+        if !(t.overlap_cap.is_finite() && t.overlap_cap > 0.0) {
+            return Err(ParameterError::new("time_step.overlap_cap", t.overlap_cap, "must be finite and > 0"));
+        }
+        if let Some(s) = self.skin
+            && !(s.is_finite() && s >= 0.0)
+        {
+            return Err(ParameterError::new("skin", s, "must be finite and >= 0"));
+        }
+        if !(self.guard.max_step_fraction.is_finite() && self.guard.max_step_fraction > 0.0) {
+            return Err(ParameterError::new("guard.max_step_fraction", self.guard.max_step_fraction, "must be finite and > 0"));
+        }
+        Ok(())
+    }
+
+    /// Validates everything, creates the world, chooses the time step and the schedule.
+    pub fn build(self) -> Result<Sim<D, L>, BuildError> {
+        self.validate()?;
+        let table = InteractionTable::build(&self.law, &self.kinds, &self.interactions)?;
+        let mut present = vec![None::<Real>; self.kinds.len()];
+        for p in &self.particles {
+            let r = p.radius.unwrap_or(self.kinds.get(p.kind).radius);
+            let slot = &mut present[p.kind.index()];
+            *slot = Some(slot.map_or(r, |old| old.max(r)));
+        }
+        if self.integrator.is_overdamped() {
+            for (id, kind) in self.kinds.iter() {
+                if present[id.index()].is_some() && !kind.fixed && kind.medium_drag <= 0.0 {
+                    return Err(ParameterError::new(
+                        format!("kinds.{}.medium_drag", kind.name),
+                        kind.medium_drag,
+                        "must be > 0 for the overdamped integrator (relative drag alone cannot resist a rigid translation)",
+                    )
+                    .into());
+                }
+            }
+        }
+        let motion: Vec<KindMotion> = self
+            .kinds
+            .iter()
+            .map(|(_, k)| KindMotion { inverse_mass: 1.0 / k.mass, drag: k.drag, medium_drag: k.medium_drag, mobile: !k.fixed })
+            .collect();
+        let inertia: Vec<KindInertia> = self
+            .kinds
+            .iter()
+            .map(|(_, k)| KindInertia { mass: if k.fixed { Real::INFINITY } else { k.mass }, drag: k.drag, medium_drag: k.medium_drag })
+            .collect();
+        let drag = self.kinds.iter().any(|(id, k)| present[id.index()].is_some() && k.drag > 0.0);
+        let beta = self.kinds.iter().map(|(_, k)| k.drag).collect();
+        let smallest = present.iter().flatten().copied().fold(Real::INFINITY, Real::min);
+        let skin = self.skin.unwrap_or(if smallest.is_finite() { 0.3 * smallest } else { 0.0 });
+
+        let mut world = World::new();
+        let model = Model { law: self.law, table, kinds: self.kinds, beta, motion, inertia, drag };
+        let settings = Settings {
+            integrator: self.integrator,
+            dt: 0.0,
+            guard: self.guard,
+            skin,
+            overlap_cap: self.time_step.overlap_cap,
+            track_contact: self.track_contact,
+            recheck_critical: self.time_step.recheck,
+            allow_above_critical: self.time_step.allow_above_critical,
+        };
+        for (n, p) in self.particles.iter().enumerate() {
+            let radius = p.radius.unwrap_or(model.kinds.get(p.kind).radius);
+            let mut e = world.spawn((
+                Particle(ParticleId(n as u64)),
+                Kind(p.kind),
+                Position(p.position),
+                Velocity(p.velocity),
+                Radius(radius),
+                Force(Vector::<D>::zeros()),
+            ));
+            if let Some(cell) = p.cell {
+                e.insert(CellMember(cell));
+            }
+            if self.track_contact {
+                e.insert(ContactForce(0.0));
+            }
+        }
+        let pair_type = pair_type_critical_step(
+            &model.law,
+            &model.table,
+            settings.dynamics(),
+            &SceneExtent { max_radius: &present, inertia: &model.inertia, walls: &self.walls, overlap_cap: settings.overlap_cap },
+        );
+        world.insert_resource(WallSet { reactions: Vec::new(), walls: self.walls });
+        world.insert_resource(Packed::<D> { first_step: true, ..Default::default() });
+        world.insert_resource(Neighbourhood::<D> { list: VerletList::default(), tracker: SkinTracker::new(skin), rebuilds: 0 });
+        world.insert_resource(Clock::default());
+        world.insert_resource(Halt::default());
+        world.insert_resource(settings);
+        world.insert_resource(model);
+
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(self.threads)
+            .build()
+            .map_err(|e| ParameterError::new("threads", self.threads, format!("cannot start the thread pool: {e}")))?;
+
+        // Pack and build the neighbour list once to estimate the critical step.
+        let mut prepare = step_schedule();
+        prepare.add_systems((systems::pack::<D>.in_set(TesseraSet::Pack), systems::neighbours::<L, D>.in_set(TesseraSet::Neighbours)));
+        world.resource_mut::<Settings>().recheck_critical = false;
+        pool.install(|| prepare.run(&mut world));
+        let configuration = {
+            let packed = world.resource::<Packed<D>>();
+            let hood = world.resource::<Neighbourhood<D>>();
+            systems::configuration_step(packed, &hood.list, world.resource::<Model<L>>(), world.resource::<Settings>(), world.resource::<WallSet<D>>(), 0.0)
+        };
+        let critical = pair_type.min(configuration);
+        let dt = match self.time_step.step {
+            TimeStep::Auto { safety } => {
+                if !critical.dt.is_finite() {
+                    return Err(BuildError::Unconstrained);
+                }
+                safety * critical.dt
+            }
+            TimeStep::Fixed { dt } => {
+                if dt > critical.dt && !self.time_step.allow_above_critical {
+                    let source_text = Sim::<D, L>::describe_source(&world, &critical);
+                    return Err(BuildError::AboveCritical { dt, critical: critical.dt, source_text });
+                }
+                dt
+            }
+        };
+        {
+            let mut settings = world.resource_mut::<Settings>();
+            settings.dt = dt;
+            settings.recheck_critical = self.time_step.recheck;
+        }
+
+        let mut schedule = step_schedule();
+        schedule.add_systems((
+            systems::pack::<D>.in_set(TesseraSet::Pack),
+            systems::neighbours::<L, D>.in_set(TesseraSet::Neighbours),
+            systems::forces::<L, D>.in_set(TesseraSet::Forces),
+            systems::integrate::<L, D>.in_set(TesseraSet::Integrate),
+            systems::writeback::<D>.in_set(TesseraSet::Writeback),
+        ));
+        for deferred in self.deferred {
+            deferred(&mut world, &mut schedule);
+        }
+        Ok(Sim::assemble(world, schedule, pool, critical, self.threads))
+    }
+}
+
+/// Convenience used by [`Sim`] to name a critical step's source in messages.
+pub(crate) fn critical_source_text(kinds: &KindRegistry, ids: &[u64], critical: &CriticalStep) -> String {
+    use tessera_mechanics::CriticalSource;
+    match &critical.source {
+        CriticalSource::Unconstrained => "nothing".into(),
+        CriticalSource::PairType { kind, other, wall } => format!(
+            "the {}-{} {} at the overlap cap",
+            kinds.name(*kind),
+            kinds.name(*other),
+            if *wall { "particle-wall contact" } else { "pair" }
+        ),
+        CriticalSource::Particle { index, partner } => match partner {
+            Some(j) => format!("particle {} and its neighbour {}", ids[*index], ids[*j]),
+            None => format!("particle {}", ids[*index]),
+        },
+    }
+}

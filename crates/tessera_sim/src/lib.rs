@@ -1,0 +1,31 @@
+//! # tessera_sim
+//!
+//! The simulation: particles as `bevy_ecs` entities, one time step as a chain of
+//! public system sets ([`TesseraSet`]), the packed buffers the heavy passes run
+//! on, and the [`SimBuilder`] that assembles a [`Sim`] through plugins.
+//!
+//! ```
+//! use tessera_core::{KindRegistry, MICROMETRE, Vector};
+//! use tessera_sim::{ParticleSpec, SimBuilder};
+//! let kinds = KindRegistry::paper();
+//! let c = kinds.id("C").unwrap();
+//! let mut builder = SimBuilder::<2>::new().threads(1);
+//! for i in 0..4 {
+//!     let x = Vector::<2>::new(0.45 * MICROMETRE * i as f64, 0.0);
+//!     builder.add_particle(ParticleSpec::new(c, x));
+//! }
+//! let mut sim = builder.build().unwrap();
+//! sim.run_steps(10).unwrap();
+//! assert_eq!(sim.clock().step, 10);
+//! ```
+
+mod builder;
+mod resources;
+mod schedule;
+mod sim;
+mod systems;
+
+pub use builder::{BuildError, ParticleSpec, Plugin, SimBuilder, TimeStep, TimeStepPolicy};
+pub use resources::{Clock, Halt, Model, Packed, Settings, WallSet};
+pub use schedule::TesseraSet;
+pub use sim::{ForceBreakdown, ParticleSnapshot, Sim, SimError};

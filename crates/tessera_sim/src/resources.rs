@@ -1,0 +1,167 @@
+//! Resources: the model, the settings, the clock, the walls and the packed buffers.
+//!
+//! The components are the source of truth between steps; [`Packed`] is the
+//! per-step cache the heavy passes run on, kept in spatial order (re-sorted at
+//! every neighbour-list rebuild).
+
+use bevy_ecs::{entity::Entity, resource::Resource};
+use tessera_core::{InstabilityError, KindRegistry, Real, Vector};
+use tessera_integrate::{Guard, Integrator, KindMotion};
+use tessera_mechanics::{
+    InteractionTable, PackedParticles, PairLaw, PairSum, Wall, WallReaction,
+    timestep::{Dynamics, KindInertia},
+};
+use tessera_spatial::{SkinTracker, VerletList};
+
+/// The physics of the simulation: law, interaction table, kinds and per-kind
+/// tables derived from them at set-up.
+#[derive(Resource, Debug)]
+pub struct Model<L: PairLaw> {
+    /// The pair law.
+    pub law: L,
+    /// Coefficients per kind pair and relation.
+    pub table: InteractionTable<L>,
+    /// The kinds.
+    pub kinds: KindRegistry,
+    /// beta per kind, kg/s.
+    pub beta: Vec<Real>,
+    /// Mass and drag per kind, for the integrator.
+    pub motion: Vec<KindMotion>,
+    /// Mass and drag per kind, for the critical step.
+    pub inertia: Vec<KindInertia>,
+    /// Whether any kind present has a relative drag (otherwise no drag pass runs).
+    pub drag: bool,
+}
+
+/// Numerical settings.
+#[derive(Resource, Clone, Debug)]
+pub struct Settings {
+    /// The scheme.
+    pub integrator: Integrator,
+    /// The time step, s.
+    pub dt: Real,
+    /// The guard's limits.
+    pub guard: Guard,
+    /// Verlet-list skin, m.
+    pub skin: Real,
+    /// Overlap cap of the pair-type critical-step estimate (fraction of the smaller radius).
+    pub overlap_cap: Real,
+    /// Whether contact-force magnitudes are computed.
+    pub track_contact: bool,
+    /// Whether the critical step is re-checked at every neighbour-list rebuild.
+    pub recheck_critical: bool,
+    /// Whether a step above the critical step is allowed (stability studies only).
+    pub allow_above_critical: bool,
+}
+
+impl Settings {
+    /// The dynamics class of the scheme.
+    pub fn dynamics(&self) -> Dynamics {
+        if self.integrator.is_overdamped() { Dynamics::Overdamped } else { Dynamics::Inertial }
+    }
+}
+
+/// Step count and simulated time.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Clock {
+    /// Steps taken.
+    pub step: u64,
+    /// Simulated time, s.
+    pub time: Real,
+}
+
+/// Set when the simulation went unstable; every later stage then does nothing.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct Halt(pub Option<InstabilityError>);
+
+/// The walls and their reactions at the last step.
+#[derive(Resource, Clone, Debug)]
+pub struct WallSet<const D: usize> {
+    /// The walls.
+    pub walls: Vec<Wall<D>>,
+    /// Each wall's reaction at the last force evaluation, N.
+    pub reactions: Vec<WallReaction<D>>,
+}
+
+/// Packed per-particle buffers, in slot order.
+#[derive(Resource, Debug, Default)]
+pub struct Packed<const D: usize> {
+    /// The entity in each slot.
+    pub entity: Vec<Entity>,
+    /// Stable ids.
+    pub id: Vec<u64>,
+    /// Kind indices.
+    pub kind: Vec<u16>,
+    /// Cell ids (`CellId::NONE_PACKED` for none).
+    pub cell: Vec<u64>,
+    /// Radii, m.
+    pub radius: Vec<Real>,
+    /// Positions, m.
+    pub position: Vec<Vector<D>>,
+    /// Integrator velocities, m/s.
+    pub velocity: Vec<Vector<D>>,
+    /// External forces (empty when no particle has one), N.
+    pub external: Vec<Vector<D>>,
+    /// Gathered pair sums of the last force pass.
+    pub sums: Vec<PairSum<D>>,
+    /// Total force at the last step, N.
+    pub total_force: Vec<Vector<D>>,
+    /// Drag part of the total force, N.
+    pub drag_force: Vec<Vector<D>>,
+    /// The layout changed (spawn, despawn, kind change): rebuild and re-sort.
+    pub layout_dirty: bool,
+    /// The next step is the first of the run.
+    pub first_step: bool,
+}
+
+impl<const D: usize> Packed<D> {
+    /// Number of packed particles.
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    /// Whether no particle is packed.
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+
+    /// Read-only view for the force kernels.
+    pub fn view(&self) -> PackedParticles<'_, D> {
+        PackedParticles {
+            position: &self.position,
+            velocity: &self.velocity,
+            radius: &self.radius,
+            kind: &self.kind,
+            cell: &self.cell,
+            id: &self.id,
+        }
+    }
+
+    /// Reorders every buffer by `order` (new slot k holds old slot `order[k]`).
+    pub(crate) fn permute(&mut self, order: &[u32]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            if v.len() == order.len() {
+                *v = order.iter().map(|&o| v[o as usize]).collect();
+            }
+        }
+        apply(&mut self.entity, order);
+        apply(&mut self.id, order);
+        apply(&mut self.kind, order);
+        apply(&mut self.cell, order);
+        apply(&mut self.radius, order);
+        apply(&mut self.position, order);
+        apply(&mut self.velocity, order);
+        apply(&mut self.external, order);
+    }
+}
+
+/// The neighbour list and its rebuild criterion.
+#[derive(Resource, Debug)]
+pub struct Neighbourhood<const D: usize> {
+    /// The Verlet list, over packed slots.
+    pub list: VerletList,
+    /// When to rebuild it.
+    pub tracker: SkinTracker<D>,
+    /// Rebuilds so far.
+    pub rebuilds: u64,
+}

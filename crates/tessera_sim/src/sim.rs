@@ -1,0 +1,210 @@
+//! A built simulation: stepping, and read access to its state.
+
+use bevy_ecs::{schedule::Schedule, world::World};
+use tessera_core::{InstabilityError, Kind, KindId, KindRegistry, Particle, ParticleId, Position, Radius, Real, Vector, Velocity};
+use tessera_mechanics::{CriticalStep, PairLaw, Wall, WallReaction};
+
+use crate::{
+    builder::critical_source_text,
+    resources::{Clock, Halt, Model, Neighbourhood, Packed, Settings, WallSet},
+};
+
+/// Why a step failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// The simulation went unstable.
+    #[error(transparent)]
+    Unstable(#[from] InstabilityError),
+}
+
+/// One particle's state, as stored in its components.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParticleSnapshot<const D: usize> {
+    /// Stable id.
+    pub id: ParticleId,
+    /// Kind.
+    pub kind: KindId,
+    /// Position, m.
+    pub position: Vector<D>,
+    /// Velocity, m/s.
+    pub velocity: Vector<D>,
+    /// Radius, m.
+    pub radius: Real,
+}
+
+/// The forces on one particle at the start of the last step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ForceBreakdown<const D: usize> {
+    /// Stable id.
+    pub id: ParticleId,
+    /// Pair-law and wall forces, N.
+    pub pair: Vector<D>,
+    /// Drag (relative and medium), N.
+    pub drag: Vector<D>,
+    /// Everything, including external forces, N.
+    pub total: Vector<D>,
+    /// n_I: neighbours inside the influence range (counted when drag is on).
+    pub neighbours: u32,
+}
+
+/// A running simulation.
+pub struct Sim<const D: usize, L: PairLaw> {
+    world: World,
+    schedule: Schedule,
+    pool: rayon::ThreadPool,
+    critical: CriticalStep,
+    threads: usize,
+    law: std::marker::PhantomData<L>,
+}
+
+impl<const D: usize, L: PairLaw> Sim<D, L> {
+    pub(crate) fn assemble(world: World, schedule: Schedule, pool: rayon::ThreadPool, critical: CriticalStep, threads: usize) -> Self {
+        Self { world, schedule, pool, critical, threads, law: std::marker::PhantomData }
+    }
+
+    pub(crate) fn describe_source(world: &World, critical: &CriticalStep) -> String {
+        critical_source_text(&world.resource::<Model<L>>().kinds, &world.resource::<Packed<D>>().id, critical)
+    }
+
+    /// Takes one step.
+    pub fn step(&mut self) -> Result<(), SimError> {
+        if let Some(e) = &self.world.resource::<Halt>().0 {
+            return Err(e.clone().into());
+        }
+        let (world, schedule) = (&mut self.world, &mut self.schedule);
+        self.pool.install(|| schedule.run(world));
+        self.world.clear_trackers();
+        match &self.world.resource::<Halt>().0 {
+            Some(e) => Err(e.clone().into()),
+            None => Ok(()),
+        }
+    }
+
+    /// Takes `n` steps, stopping at the first error.
+    pub fn run_steps(&mut self, n: u64) -> Result<(), SimError> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Steps until the simulated time reaches `t` (s).
+    pub fn run_until(&mut self, t: Real) -> Result<(), SimError> {
+        while self.clock().time < t {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Steps taken and simulated time.
+    pub fn clock(&self) -> Clock {
+        *self.world.resource::<Clock>()
+    }
+
+    /// The time step, s.
+    pub fn dt(&self) -> Real {
+        self.world.resource::<Settings>().dt
+    }
+
+    /// The critical step found at set-up, and what sets it.
+    pub fn critical_step(&self) -> &CriticalStep {
+        &self.critical
+    }
+
+    /// The critical step at set-up, in words.
+    pub fn critical_step_source(&self) -> String {
+        Self::describe_source(&self.world, &self.critical)
+    }
+
+    /// The number of worker threads (0: one per core).
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// The kinds.
+    pub fn kinds(&self) -> &KindRegistry {
+        &self.world.resource::<Model<L>>().kinds
+    }
+
+    /// Every particle's state, by ascending id.
+    pub fn particles(&mut self) -> Vec<ParticleSnapshot<D>> {
+        let mut query = self.world.query::<(&Particle, &Kind, &Position<D>, &Velocity<D>, &Radius)>();
+        let mut out: Vec<_> = query
+            .iter(&self.world)
+            .map(|(p, k, x, v, r)| ParticleSnapshot { id: p.0, kind: k.0, position: x.0, velocity: v.0, radius: r.0 })
+            .collect();
+        out.sort_by_key(|p| p.id);
+        out
+    }
+
+    /// Positions by ascending particle id.
+    pub fn positions(&mut self) -> Vec<Vector<D>> {
+        self.particles().into_iter().map(|p| p.position).collect()
+    }
+
+    /// The forces of the last step, by ascending id.
+    pub fn last_forces(&self) -> Vec<ForceBreakdown<D>> {
+        let packed = self.world.resource::<Packed<D>>();
+        let mut out: Vec<_> = (0..packed.total_force.len())
+            .map(|s| ForceBreakdown {
+                id: ParticleId(packed.id[s]),
+                pair: packed.sums[s].force,
+                drag: packed.drag_force[s],
+                total: packed.total_force[s],
+                neighbours: packed.sums[s].neighbours,
+            })
+            .collect();
+        out.sort_by_key(|f| f.id);
+        out
+    }
+
+    /// The walls.
+    pub fn walls(&self) -> &[Wall<D>] {
+        &self.world.resource::<WallSet<D>>().walls
+    }
+
+    /// Each wall's reaction at the last step, N.
+    pub fn wall_reactions(&self) -> &[WallReaction<D>] {
+        &self.world.resource::<WallSet<D>>().reactions
+    }
+
+    /// Neighbour-list rebuilds so far.
+    pub fn neighbour_rebuilds(&self) -> u64 {
+        self.world.resource::<Neighbourhood<D>>().rebuilds
+    }
+
+    /// Directed neighbour-list entries (pairs within range plus skin).
+    pub fn neighbour_entries(&self) -> usize {
+        self.world.resource::<Neighbourhood<D>>().list.entries()
+    }
+
+    /// The ECS world, for queries and rules.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The ECS world, mutable (change components between steps).
+    pub fn world_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
+
+    /// Everything that determines the numbers, for provenance files.
+    pub fn describe(&self) -> serde_json::Value {
+        let model = self.world.resource::<Model<L>>();
+        let settings = self.world.resource::<Settings>();
+        serde_json::json!({
+            "dimension": D,
+            "law": { "name": model.law.name(), "parameters": model.law.parameters() },
+            "integrator": settings.integrator,
+            "dt_s": settings.dt,
+            "critical_dt_s": self.critical.dt,
+            "critical_dt_source": self.critical_step_source(),
+            "skin_m": settings.skin,
+            "overlap_cap": settings.overlap_cap,
+            "guard": settings.guard,
+            "drag": model.drag,
+            "threads": self.threads,
+            "kinds": model.kinds,
+        })
+    }
+}

@@ -1,0 +1,327 @@
+//! The engine's systems: pack, neighbours, forces, integrate, write back.
+//!
+//! Each runs single-threaded as a system and parallelises inside with rayon on
+//! the simulation's own pool. None looks up another entity inside a pair loop:
+//! the pair passes run on the packed buffers.
+
+use bevy_ecs::{
+    change_detection::DetectChanges,
+    entity::Entity,
+    system::{Query, Res, ResMut},
+    world::Ref,
+};
+use tessera_core::{
+    CellId, CellMember, ContactForce, ExternalForce, Force, InstabilityError, InstabilityQuantity, Kind, PackSlot,
+    Particle, ParticleId, Position, Radius, Real, Vector, Velocity,
+};
+use tessera_integrate::{GatheredForces, StepState, advance};
+use tessera_mechanics::{
+    CriticalSource, CriticalStep, ForceModel, PairLaw, PairSum, kernel,
+    timestep::{SceneExtent, configuration_critical_step},
+    wall::wall_forces,
+};
+use tessera_spatial::{CellGrid, VerletList};
+
+use crate::resources::{Clock, Halt, Model, Neighbourhood, Packed, Settings, WallSet};
+
+type PackQuery<'w, 's, const D: usize> = Query<
+    'w,
+    's,
+    (
+        Entity,
+        &'static Particle,
+        Ref<'static, Kind>,
+        &'static Position<D>,
+        &'static Velocity<D>,
+        &'static Radius,
+        Option<&'static CellMember>,
+        &'static mut PackSlot,
+    ),
+>;
+
+/// Copies components into the packed buffers; a changed layout is gathered anew.
+pub(crate) fn pack<const D: usize>(
+    mut packed: ResMut<Packed<D>>,
+    mut particles: PackQuery<D>,
+    external: Query<&ExternalForce<D>>,
+    halt: Res<Halt>,
+) {
+    if halt.0.is_some() {
+        return;
+    }
+    let count = particles.iter().len();
+    let relayout = packed.layout_dirty
+        || count != packed.len()
+        || particles.iter().any(|(_, _, kind, .., slot)| *slot == PackSlot::UNASSIGNED || kind.is_changed());
+    let packed = &mut *packed;
+    if relayout {
+        packed.entity.clear();
+        packed.id.clear();
+        packed.kind.clear();
+        packed.cell.clear();
+        packed.radius.clear();
+        packed.position.clear();
+        packed.velocity.clear();
+        for (n, (entity, particle, kind, x, v, r, cell, mut slot)) in particles.iter_mut().enumerate() {
+            packed.entity.push(entity);
+            packed.id.push(particle.0.0);
+            packed.kind.push(kind.0.0);
+            packed.cell.push(cell.map_or(CellId::NONE_PACKED, |c| c.0.0));
+            packed.radius.push(r.0);
+            packed.position.push(x.0);
+            packed.velocity.push(v.0);
+            slot.0 = n as u32;
+        }
+        packed.layout_dirty = true;
+    } else {
+        for (_, _, kind, x, v, r, cell, slot) in particles.iter() {
+            let s = slot.0 as usize;
+            packed.kind[s] = kind.0.0;
+            packed.cell[s] = cell.map_or(CellId::NONE_PACKED, |c| c.0.0);
+            packed.radius[s] = r.0;
+            packed.position[s] = x.0;
+            packed.velocity[s] = v.0;
+        }
+    }
+    packed.external.clear();
+    if !external.is_empty() {
+        packed.external.resize(count, Vector::zeros());
+        for (entity, .., slot) in particles.iter() {
+            if let Ok(f) = external.get(entity) {
+                packed.external[slot.0 as usize] = f.0;
+            }
+        }
+    }
+}
+
+/// Rebuilds the neighbour list (re-sorting the buffers spatially) when the skin
+/// criterion or a layout change asks for it, and re-checks the critical step.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn neighbours<L: PairLaw, const D: usize>(
+    mut packed: ResMut<Packed<D>>,
+    mut hood: ResMut<Neighbourhood<D>>,
+    model: Res<Model<L>>,
+    settings: Res<Settings>,
+    walls: Res<WallSet<D>>,
+    clock: Res<Clock>,
+    mut halt: ResMut<Halt>,
+    mut slots: Query<&mut PackSlot>,
+) {
+    if halt.0.is_some() {
+        return;
+    }
+    if !packed.layout_dirty && !hood.tracker.needs_rebuild(&packed.position, &packed.radius) {
+        return;
+    }
+    rebuild(&mut packed, &mut hood, &model, &settings, &mut slots);
+    if settings.recheck_critical && !settings.allow_above_critical {
+        let critical = configuration_step(&packed, &hood.list, &model, &settings, &walls, clock.time);
+        if settings.dt > critical.dt {
+            halt.0 = Some(time_step_error(&packed, &clock, &settings, &critical));
+        }
+    }
+}
+
+fn rebuild<L: PairLaw, const D: usize>(
+    packed: &mut Packed<D>,
+    hood: &mut Neighbourhood<D>,
+    model: &Model<L>,
+    settings: &Settings,
+    slots: &mut Query<&mut PackSlot>,
+) {
+    let skin = settings.skin;
+    let max_radius = packed.radius.iter().copied().fold(0.0, Real::max);
+    let cell = 2.0 * max_radius + model.table.max_range() + skin;
+    let order = CellGrid::build(&packed.position, cell).spatial_order(&packed.position, &packed.id);
+    packed.permute(&order);
+    let mut new_slot = vec![0u32; order.len()];
+    for (k, &old) in order.iter().enumerate() {
+        new_slot[old as usize] = k as u32;
+    }
+    for mut slot in slots.iter_mut() {
+        if let Some(&s) = new_slot.get(slot.0 as usize) {
+            slot.0 = s;
+        }
+    }
+    let grid = CellGrid::build(&packed.position, cell);
+    let (kind, radius, table) = (&packed.kind, &packed.radius, &model.table);
+    hood.list = VerletList::build_with_grid(&grid, &packed.position, skin, |i, j| {
+        table.pair_range(kind[i], kind[j]).map(|gap| radius[i] + radius[j] + gap)
+    });
+    hood.tracker.record(&packed.position, &packed.radius);
+    hood.rebuilds += 1;
+    packed.layout_dirty = false;
+}
+
+/// The configuration estimate of the critical step for the packed state.
+pub(crate) fn configuration_step<L: PairLaw, const D: usize>(
+    packed: &Packed<D>,
+    list: &VerletList,
+    model: &Model<L>,
+    settings: &Settings,
+    walls: &WallSet<D>,
+    time: Real,
+) -> CriticalStep {
+    let scene = SceneExtent { max_radius: &[], inertia: &model.inertia, walls: &walls.walls, overlap_cap: settings.overlap_cap };
+    configuration_critical_step(&model.law, &model.table, settings.dynamics(), &packed.view(), list, &scene, time)
+}
+
+fn time_step_error<const D: usize>(packed: &Packed<D>, clock: &Clock, settings: &Settings, critical: &CriticalStep) -> InstabilityError {
+    let (particle, partner) = match critical.source {
+        CriticalSource::Particle { index, partner } => (ParticleId(packed.id[index]), partner.map(|j| ParticleId(packed.id[j]))),
+        _ => (ParticleId(u64::MAX), None),
+    };
+    InstabilityError {
+        step: clock.step,
+        time: clock.time,
+        particle,
+        partner,
+        quantity: InstabilityQuantity::TimeStep,
+        value: settings.dt,
+        limit: critical.dt,
+        hint: "the contacts stiffened; lower the time step or the safety factor".into(),
+    }
+}
+
+/// Pair laws, walls and the drag neighbourhood, gathered per particle.
+pub(crate) fn forces<L: PairLaw, const D: usize>(
+    mut packed: ResMut<Packed<D>>,
+    hood: Res<Neighbourhood<D>>,
+    model: Res<Model<L>>,
+    settings: Res<Settings>,
+    mut walls: ResMut<WallSet<D>>,
+    clock: Res<Clock>,
+    halt: Res<Halt>,
+) {
+    if halt.0.is_some() {
+        return;
+    }
+    let fm = ForceModel { law: &model.law, table: &model.table, beta: &model.beta, drag: model.drag, contact: settings.track_contact };
+    let packed = &mut *packed;
+    let mut sums = std::mem::take(&mut packed.sums);
+    let view = packed.view();
+    kernel::pair_forces(&fm, &view, &hood.list, &mut sums);
+    walls.reactions = wall_forces(&fm, &walls.walls, clock.time, &view, &mut sums);
+    packed.sums = sums;
+}
+
+/// The gathered sums as the integrator reads them.
+struct Gathered<'a, const D: usize> {
+    sums: &'a [PairSum<D>],
+    drag: bool,
+}
+
+impl<const D: usize> GatheredForces<D> for Gathered<'_, D> {
+    #[inline]
+    fn pair_force(&self, i: usize) -> Vector<D> {
+        self.sums[i].force
+    }
+
+    #[inline]
+    fn neighbour_mean_velocity(&self, i: usize) -> Option<Vector<D>> {
+        let s = &self.sums[i];
+        (self.drag && s.neighbours > 0).then(|| s.velocity_sum / s.neighbours as Real)
+    }
+}
+
+/// Advances the packed state; on a guard violation, halts with a typed error.
+pub(crate) fn integrate<L: PairLaw, const D: usize>(
+    mut packed: ResMut<Packed<D>>,
+    hood: Res<Neighbourhood<D>>,
+    model: Res<Model<L>>,
+    settings: Res<Settings>,
+    mut clock: ResMut<Clock>,
+    mut halt: ResMut<Halt>,
+) {
+    if halt.0.is_some() {
+        return;
+    }
+    let packed = &mut *packed;
+    let n = packed.len();
+    packed.total_force.resize(n, Vector::zeros());
+    packed.drag_force.resize(n, Vector::zeros());
+    let gathered = Gathered { sums: &packed.sums, drag: model.drag };
+    let state = StepState {
+        position: &mut packed.position,
+        velocity: &mut packed.velocity,
+        total_force: &mut packed.total_force,
+        drag_force: &mut packed.drag_force,
+    };
+    let result = advance(
+        settings.integrator,
+        settings.dt,
+        packed.first_step,
+        &model.motion,
+        &packed.kind,
+        &packed.radius,
+        &packed.external,
+        &gathered,
+        &settings.guard,
+        state,
+    );
+    match result {
+        Ok(()) => {
+            packed.first_step = false;
+            clock.step += 1;
+            clock.time += settings.dt;
+        }
+        Err(v) => {
+            let partner = deepest_neighbour(packed, &hood.list, v.index).map(|j| ParticleId(packed.id[j]));
+            let hint = match v.quantity {
+                InstabilityQuantity::NonFinite => "a force or position became NaN or infinite; lower the time step",
+                _ => "the particle moved too far in one step; lower the time step or raise guard.max_step_fraction",
+            };
+            halt.0 = Some(InstabilityError {
+                step: clock.step,
+                time: clock.time,
+                particle: ParticleId(packed.id[v.index]),
+                partner,
+                quantity: v.quantity,
+                value: v.value,
+                limit: v.limit,
+                hint: hint.into(),
+            });
+        }
+    }
+}
+
+/// The listed neighbour of `i` with the largest overlap (the likeliest culprit).
+fn deepest_neighbour<const D: usize>(packed: &Packed<D>, list: &VerletList, i: usize) -> Option<usize> {
+    if i >= list.len() {
+        return None;
+    }
+    list.neighbours(i)
+        .iter()
+        .map(|&j| {
+            let j = j as usize;
+            let gap = (packed.position[j] - packed.position[i]).norm() - packed.radius[i] - packed.radius[j];
+            (j, gap)
+        })
+        .filter(|(_, gap)| gap.is_finite())
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(j, _)| j)
+}
+
+type WritebackQuery<'w, 's, const D: usize> = Query<
+    'w,
+    's,
+    (&'static PackSlot, &'static mut Position<D>, &'static mut Velocity<D>, Option<&'static mut Force<D>>, Option<&'static mut ContactForce>),
+>;
+
+/// Copies the advanced state back into the components.
+pub(crate) fn writeback<const D: usize>(packed: Res<Packed<D>>, mut particles: WritebackQuery<D>, halt: Res<Halt>) {
+    if halt.0.is_some() {
+        return;
+    }
+    for (slot, mut x, mut v, force, contact) in particles.iter_mut() {
+        let s = slot.0 as usize;
+        x.0 = packed.position[s];
+        v.0 = packed.velocity[s];
+        if let Some(mut f) = force {
+            f.0 = packed.total_force[s];
+        }
+        if let Some(mut c) = contact {
+            c.0 = packed.sums[s].contact;
+        }
+    }
+}

@@ -1,0 +1,162 @@
+//! A full Verlet neighbour list in compressed-row form, and its brute-force reference.
+
+use rayon::prelude::*;
+use tessera_core::{Real, Vector};
+
+use crate::{CHUNK, CellGrid};
+
+/// For each particle, the indices of every particle within its interaction
+/// range plus the skin, ascending.
+///
+/// ```
+/// use tessera_core::Vector;
+/// use tessera_spatial::VerletList;
+/// let x = vec![Vector::<2>::new(0.0, 0.0), Vector::new(1.0, 0.0), Vector::new(5.0, 0.0)];
+/// // every pair interacts up to a centre distance of 1.5, skin 0.1
+/// let list = VerletList::build(&x, 1.5, 0.1, |_, _| Some(1.5));
+/// assert_eq!(list.neighbours(0), &[1]);
+/// assert_eq!(list.neighbours(2), &[] as &[u32]);
+/// ```
+#[derive(Clone, Debug, Default)]
+pub struct VerletList {
+    offsets: Vec<u32>,
+    indices: Vec<u32>,
+}
+
+impl VerletList {
+    /// Builds the list. `range(i, j)` is the centre distance below which `i` and
+    /// `j` interact, or `None` when they never do (blank interaction-table cells
+    /// are never listed, so the force pass never visits them). `max_range` bounds
+    /// every `range`.
+    pub fn build<const D: usize, F>(positions: &[Vector<D>], max_range: Real, skin: Real, range: F) -> Self
+    where
+        F: Fn(usize, usize) -> Option<Real> + Sync,
+    {
+        let grid = CellGrid::build(positions, max_range + skin);
+        Self::build_with_grid(&grid, positions, skin, range)
+    }
+
+    /// Builds the list on an existing grid whose cells are at least
+    /// `max_range + skin` wide.
+    pub fn build_with_grid<const D: usize, F>(grid: &CellGrid<D>, positions: &[Vector<D>], skin: Real, range: F) -> Self
+    where
+        F: Fn(usize, usize) -> Option<Real> + Sync,
+    {
+        let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..positions.len().div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|chunk| {
+                let start = chunk * CHUNK;
+                let end = (start + CHUNK).min(positions.len());
+                let mut counts = Vec::with_capacity(end - start);
+                let mut found = Vec::new();
+                for i in start..end {
+                    let before = found.len();
+                    let xi = positions[i];
+                    grid.for_each_adjacent_cell(grid.cell_of(&xi), |cell| {
+                        for &j in grid.members(cell) {
+                            let j_index = j as usize;
+                            if j_index == i {
+                                continue;
+                            }
+                            if let Some(r) = range(i, j_index) {
+                                let reach = r + skin;
+                                if (positions[j_index] - xi).norm_squared() < reach * reach {
+                                    found.push(j);
+                                }
+                            }
+                        }
+                    });
+                    found[before..].sort_unstable();
+                    counts.push((found.len() - before) as u32);
+                }
+                (counts, found)
+            })
+            .collect();
+        let mut offsets = Vec::with_capacity(positions.len() + 1);
+        offsets.push(0u32);
+        let mut indices = Vec::with_capacity(chunks.iter().map(|c| c.1.len()).sum());
+        for (counts, found) in chunks {
+            for c in counts {
+                offsets.push(offsets.last().copied().unwrap_or(0) + c);
+            }
+            indices.extend_from_slice(&found);
+        }
+        Self { offsets, indices }
+    }
+
+    /// The neighbours of particle `i`, ascending.
+    #[inline]
+    pub fn neighbours(&self, i: usize) -> &[u32] {
+        &self.indices[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+
+    /// Number of particles the list was built for.
+    pub fn len(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    /// Whether the list holds no particle.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Total number of directed (i, j) entries.
+    pub fn entries(&self) -> usize {
+        self.indices.len()
+    }
+}
+
+/// The O(N^2) reference: for each `i`, every `j` with `|x_i - x_j| < range(i, j) + skin`.
+pub fn brute_force_neighbours<const D: usize>(
+    positions: &[Vector<D>],
+    skin: Real,
+    range: impl Fn(usize, usize) -> Option<Real>,
+) -> Vec<Vec<u32>> {
+    (0..positions.len())
+        .map(|i| {
+            (0..positions.len())
+                .filter(|&j| {
+                    j != i
+                        && range(i, j).is_some_and(|r| (positions[j] - positions[i]).norm_squared() < (r + skin) * (r + skin))
+                })
+                .map(|j| j as u32)
+                .collect()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    fn random_cloud<const D: usize>(n: usize, box_side: Real, seed: u64) -> (Vec<Vector<D>>, Vec<Real>) {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+        let x = (0..n).map(|_| Vector::<D>::from_fn(|_, _| rng.random::<Real>() * box_side)).collect();
+        let r = (0..n).map(|_| 0.1 + 0.2 * rng.random::<Real>()).collect();
+        (x, r)
+    }
+
+    fn matches_brute_force<const D: usize>() {
+        for (seed, skin) in [(1, 0.0), (2, 0.05), (3, 0.25)] {
+            let (x, r) = random_cloud::<D>(600, 6.0, seed);
+            // kinds by index parity; odd-odd pairs are "blank" (never interact)
+            let range = |i: usize, j: usize| (i % 2 == 0 || j % 2 == 0).then(|| r[i] + r[j] + 0.4);
+            let list = VerletList::build(&x, 0.6 + 0.4, skin, range);
+            let reference = brute_force_neighbours(&x, skin, range);
+            for (i, expected) in reference.iter().enumerate() {
+                assert_eq!(list.neighbours(i), expected.as_slice(), "particle {i}, skin {skin}");
+            }
+        }
+    }
+
+    #[test]
+    fn list_matches_brute_force_2d() {
+        matches_brute_force::<2>();
+    }
+
+    #[test]
+    fn list_matches_brute_force_3d() {
+        matches_brute_force::<3>();
+    }
+}
