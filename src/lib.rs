@@ -35,7 +35,10 @@ pub mod prelude {
     };
     pub use tessera_integrate::{Guard, Integrator};
     pub use tessera_mechanics::{
-        AttractionUnits, InteractionSpec, PairLaw, PairSpec, PaperLaw, PaperOverride, RelationSelector, Wall, WallReaction,
+        AttractionUnits, InteractionSpec, PairLaw, PairSpec, PaperLaw, PaperOverride, RelationSelector, Wall,
+        WallReaction,
     };
-    pub use tessera_sim::{BuildError, ParticleSpec, Plugin, Sim, SimBuilder, SimError, TesseraSet, TimeStep, TimeStepPolicy};
+    pub use tessera_sim::{
+        BuildError, ParticleSpec, Plugin, Sim, SimBuilder, SimError, TesseraSet, TimeStep, TimeStepPolicy,
+    };
 }

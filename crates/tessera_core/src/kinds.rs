@@ -159,10 +159,8 @@ impl KindRegistry {
             fixed,
             colour,
         };
-        let boundaries = [
-            rigid("P", 0.0, 0.0, true, [90, 90, 90]),
-            rigid("BM", 1.0e-11, 3.0 * MICROMETRE, true, [60, 160, 60]),
-        ];
+        let boundaries =
+            [rigid("P", 0.0, 0.0, true, [90, 90, 90]), rigid("BM", 1.0e-11, 3.0 * MICROMETRE, true, [60, 160, 60])];
         for kind in table2.into_iter().chain(boundaries) {
             registry.register(kind).expect("the paper's kinds are valid");
         }
@@ -193,10 +191,7 @@ impl KindRegistry {
         {
             return Err(ParameterError::new(format!("{prefix}.name"), &params.name, "is already registered"));
         }
-        let slot = self
-            .kinds
-            .get_mut(id.index())
-            .ok_or_else(|| ParameterError::new("kind", id.0, "no such kind"))?;
+        let slot = self.kinds.get_mut(id.index()).ok_or_else(|| ParameterError::new("kind", id.0, "no such kind"))?;
         *slot = params;
         Ok(())
     }

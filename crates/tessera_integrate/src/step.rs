@@ -149,10 +149,20 @@ fn check<const D: usize>(
 ) -> Option<GuardViolation> {
     let finite = |w: &Vector<D>| w.iter().all(|c| c.is_finite());
     if !(finite(after) && finite(v) && finite(f)) {
-        return Some(GuardViolation { index: i, quantity: InstabilityQuantity::NonFinite, value: Real::NAN, limit: Real::MAX });
+        return Some(GuardViolation {
+            index: i,
+            quantity: InstabilityQuantity::NonFinite,
+            value: Real::NAN,
+            limit: Real::MAX,
+        });
     }
     let step = (after - before).norm();
-    (step > limit).then_some(GuardViolation { index: i, quantity: InstabilityQuantity::StepDisplacement, value: step, limit })
+    (step > limit).then_some(GuardViolation {
+        index: i,
+        quantity: InstabilityQuantity::StepDisplacement,
+        value: step,
+        limit,
+    })
 }
 
 #[cfg(test)]
@@ -174,7 +184,8 @@ mod tests {
         let (mut x, mut v) = (vec![Vector::new(1.0)], vec![Vector::new(2.0)]);
         let (mut f, mut fd) = (vec![Vector::zeros()], vec![Vector::zeros()]);
         let state = StepState { position: &mut x, velocity: &mut v, total_force: &mut f, drag_force: &mut fd };
-        advance(integrator, 0.1, first, &motion, &[0], &[100.0], &[], &Spring(force), &Guard::default(), state).unwrap();
+        advance(integrator, 0.1, first, &motion, &[0], &[100.0], &[], &Spring(force), &Guard::default(), state)
+            .unwrap();
         (x[0].x, v[0].x)
     }
 
@@ -197,7 +208,18 @@ mod tests {
             let (mut x, mut v) = (vec![Vector::<1>::zeros(); 3], vec![Vector::zeros(); 3]);
             let (mut f, mut fd) = (vec![Vector::zeros(); 3], vec![Vector::zeros(); 3]);
             let state = StepState { position: &mut x, velocity: &mut v, total_force: &mut f, drag_force: &mut fd };
-            advance(Integrator::PaperVerlet, 1.0, true, &motion, &[0; 3], &[1.0; 3], &[], &Spring(force), &Guard::default(), state)
+            advance(
+                Integrator::PaperVerlet,
+                1.0,
+                true,
+                &motion,
+                &[0; 3],
+                &[1.0; 3],
+                &[],
+                &Spring(force),
+                &Guard::default(),
+                state,
+            )
         };
         let err = run(Real::NAN).unwrap_err();
         assert_eq!((err.index, err.quantity), (0, InstabilityQuantity::NonFinite));

@@ -29,7 +29,8 @@ pub trait PairLaw: Clone + fmt::Debug + Send + Sync + 'static {
     fn mix(&self, i: &KindParams, j: &KindParams, same_kind: bool) -> Result<Self::Coefficients, ParameterError>;
 
     /// Applies `o` on top of `c`; `field` is the path to report on a bad value.
-    fn apply_override(&self, c: &mut Self::Coefficients, o: &Self::Override, field: &str) -> Result<(), ParameterError>;
+    fn apply_override(&self, c: &mut Self::Coefficients, o: &Self::Override, field: &str)
+    -> Result<(), ParameterError>;
 
     /// The gap beyond contact over which the force acts: zero for `alpha < -range`.
     fn range(&self, c: &Self::Coefficients) -> Real;

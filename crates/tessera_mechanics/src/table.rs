@@ -82,7 +82,12 @@ impl<O: Default> InteractionSpec<O> {
         let mut pairs = Vec::new();
         for (n, a) in kinds.iter().enumerate() {
             for b in &kinds[n..] {
-                pairs.push(PairSpec { a: (*a).into(), b: (*b).into(), relation: RelationSelector::Any, overrides: O::default() });
+                pairs.push(PairSpec {
+                    a: (*a).into(),
+                    b: (*b).into(),
+                    relation: RelationSelector::Any,
+                    overrides: O::default(),
+                });
             }
         }
         Self { pairs }
@@ -90,7 +95,12 @@ impl<O: Default> InteractionSpec<O> {
 
     /// Adds one pair with default coefficients (builder style).
     pub fn with_pair(mut self, a: &str, b: &str) -> Self {
-        self.pairs.push(PairSpec { a: a.into(), b: b.into(), relation: RelationSelector::Any, overrides: O::default() });
+        self.pairs.push(PairSpec {
+            a: a.into(),
+            b: b.into(),
+            relation: RelationSelector::Any,
+            overrides: O::default(),
+        });
         self
     }
 }
@@ -99,7 +109,8 @@ impl InteractionSpec<crate::PaperOverride> {
     /// Table 1 of the paper: M-M, M-C, M-P, M-BM, C-C, C-NM, NM-NM, NM-N, N-N, with
     /// the spread-cell adhesion of Fig 3c on M-BM (k^a = 1e-11 N/m, delta = 3 um).
     pub fn paper() -> Self {
-        let plain = [("M", "M"), ("M", "C"), ("M", "P"), ("C", "C"), ("C", "NM"), ("NM", "NM"), ("NM", "N"), ("N", "N")];
+        let plain =
+            [("M", "M"), ("M", "C"), ("M", "P"), ("C", "C"), ("C", "NM"), ("NM", "NM"), ("NM", "N"), ("N", "N")];
         let mut spec = Self { pairs: Vec::new() };
         for (a, b) in plain {
             spec = spec.with_pair(a, b);
@@ -152,9 +163,9 @@ impl<L: PairLaw> InteractionTable<L> {
         for (index, pair) in ordered {
             let field = format!("interactions.pairs[{index}]");
             let lookup = |name: &str, which: &str| {
-                kinds
-                    .id(name)
-                    .ok_or_else(|| ParameterError::new(format!("{field}.{which}"), format!("{name:?}"), "names no registered kind"))
+                kinds.id(name).ok_or_else(|| {
+                    ParameterError::new(format!("{field}.{which}"), format!("{name:?}"), "names no registered kind")
+                })
             };
             let (a, b) = (lookup(&pair.a, "a")?, lookup(&pair.b, "b")?);
             for &relation in pair.relation.relations() {
@@ -239,7 +250,17 @@ mod tests {
         let table = InteractionTable::build(&PaperLaw::default(), &kinds, &InteractionSpec::paper()).unwrap();
         let names = ["M", "C", "NM", "N", "P", "BM"];
         let interacting = |a: &str, b: &str| {
-            let listed = [("M", "M"), ("M", "C"), ("M", "P"), ("M", "BM"), ("C", "C"), ("C", "NM"), ("NM", "NM"), ("NM", "N"), ("N", "N")];
+            let listed = [
+                ("M", "M"),
+                ("M", "C"),
+                ("M", "P"),
+                ("M", "BM"),
+                ("C", "C"),
+                ("C", "NM"),
+                ("NM", "NM"),
+                ("NM", "N"),
+                ("N", "N"),
+            ];
             listed.iter().any(|&(x, y)| (x == a && y == b) || (x == b && y == a))
         };
         for a in names {
@@ -266,7 +287,11 @@ mod tests {
                 a: "M".into(),
                 b: "M".into(),
                 relation: RelationSelector::OtherCell,
-                overrides: PaperOverride { attraction_stiffness: Some(5e-10), influence_radius: Some(0.2e-6), ..Default::default() },
+                overrides: PaperOverride {
+                    attraction_stiffness: Some(5e-10),
+                    influence_radius: Some(0.2e-6),
+                    ..Default::default()
+                },
             },
         );
         let table = InteractionTable::build(&PaperLaw::default(), &kinds, &spec).unwrap();

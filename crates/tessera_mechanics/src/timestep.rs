@@ -148,7 +148,8 @@ pub fn pair_type_critical_step<L: PairLaw, const D: usize>(
     scene: &SceneExtent<D>,
 ) -> CriticalStep {
     let mut best = CriticalStep::unconstrained();
-    let present: Vec<(usize, Real)> = scene.max_radius.iter().enumerate().filter_map(|(k, r)| r.map(|r| (k, r))).collect();
+    let present: Vec<(usize, Real)> =
+        scene.max_radius.iter().enumerate().filter_map(|(k, r)| r.map(|r| (k, r))).collect();
     let stiffest = |i: usize, j: usize, r_star: Real, alpha_max: Real| {
         let mut k: Real = 0.0;
         for relation in [Relation::SameCell, Relation::OtherCell] {
@@ -306,7 +307,9 @@ mod tests {
     #[test]
     fn lagged_limit_matches_the_bisection_table() {
         // notes/science.md section 3.3: xi = 0, 0.1, 1, 10 with m = k = 1 (zeta = 2 xi)
-        for (xi, expected) in [(0.0, 2.0), (0.1, 1.809_975_124_224_178), (1.0, 0.828_427_124_746_190), (10.0, 0.099_751_242_241_779)] {
+        for (xi, expected) in
+            [(0.0, 2.0), (0.1, 1.809_975_124_224_178), (1.0, 0.828_427_124_746_190), (10.0, 0.099_751_242_241_779)]
+        {
             let dt = lagged_damping_limit(1.0, 2.0 * xi);
             assert!((dt - expected).abs() <= 1e-12 * expected, "xi {xi}: {dt}");
         }

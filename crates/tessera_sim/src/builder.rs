@@ -8,8 +8,8 @@ use bevy_ecs::{
 };
 use serde::{Deserialize, Serialize};
 use tessera_core::{
-    CellId, CellMember, ContactForce, Force, Kind, KindId, KindRegistry, ParameterError, Particle, ParticleId, Position,
-    Radius, Real, Vector, Velocity, math::assert_supported_dimension,
+    CellId, CellMember, ContactForce, Force, Kind, KindId, KindRegistry, ParameterError, Particle, ParticleId,
+    Position, Radius, Real, Vector, Velocity, math::assert_supported_dimension,
 };
 use tessera_integrate::{Guard, Integrator, KindMotion};
 use tessera_mechanics::{
@@ -287,7 +287,11 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
     }
 
     /// Adds systems to one of the step's sets.
-    pub fn add_systems<M>(&mut self, set: TesseraSet, systems: impl IntoScheduleConfigs<ScheduleSystem, M> + 'static) -> &mut Self {
+    pub fn add_systems<M>(
+        &mut self,
+        set: TesseraSet,
+        systems: impl IntoScheduleConfigs<ScheduleSystem, M> + 'static,
+    ) -> &mut Self {
         self.deferred.push(Box::new(move |_, schedule| {
             schedule.add_systems(systems.in_set(set));
         }));
@@ -309,10 +313,18 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
                 return Err(ParameterError::new(format!("particles[{i}].kind"), p.kind.0, "names no registered kind"));
             }
             if !finite(&p.position) {
-                return Err(ParameterError::new(format!("particles[{i}].position"), format!("{:?}", p.position.as_slice()), "must be finite"));
+                return Err(ParameterError::new(
+                    format!("particles[{i}].position"),
+                    format!("{:?}", p.position.as_slice()),
+                    "must be finite",
+                ));
             }
             if !finite(&p.velocity) {
-                return Err(ParameterError::new(format!("particles[{i}].velocity"), format!("{:?}", p.velocity.as_slice()), "must be finite"));
+                return Err(ParameterError::new(
+                    format!("particles[{i}].velocity"),
+                    format!("{:?}", p.velocity.as_slice()),
+                    "must be finite",
+                ));
             }
             if let Some(r) = p.radius
                 && !(r.is_finite() && r > 0.0)
@@ -325,10 +337,18 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
                 return Err(ParameterError::new(format!("walls[{w}].kind"), wall.kind.0, "names no registered kind"));
             }
             if !((wall.normal.norm() - 1.0).abs() < 1e-9) {
-                return Err(ParameterError::new(format!("walls[{w}].normal"), format!("{:?}", wall.normal.as_slice()), "must be a unit vector"));
+                return Err(ParameterError::new(
+                    format!("walls[{w}].normal"),
+                    format!("{:?}", wall.normal.as_slice()),
+                    "must be a unit vector",
+                ));
             }
             if !finite(&wall.origin) || !finite(&wall.velocity) {
-                return Err(ParameterError::new(format!("walls[{w}].origin"), format!("{:?}", wall.origin.as_slice()), "origin and velocity must be finite"));
+                return Err(ParameterError::new(
+                    format!("walls[{w}].origin"),
+                    format!("{:?}", wall.origin.as_slice()),
+                    "origin and velocity must be finite",
+                ));
             }
         }
         let t = &self.time_step;
@@ -350,7 +370,11 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
             return Err(ParameterError::new("skin", s, "must be finite and >= 0"));
         }
         if !(self.guard.max_step_fraction.is_finite() && self.guard.max_step_fraction > 0.0) {
-            return Err(ParameterError::new("guard.max_step_fraction", self.guard.max_step_fraction, "must be finite and > 0"));
+            return Err(ParameterError::new(
+                "guard.max_step_fraction",
+                self.guard.max_step_fraction,
+                "must be finite and > 0",
+            ));
         }
         Ok(())
     }
@@ -380,12 +404,21 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         let motion: Vec<KindMotion> = self
             .kinds
             .iter()
-            .map(|(_, k)| KindMotion { inverse_mass: 1.0 / k.mass, drag: k.drag, medium_drag: k.medium_drag, mobile: !k.fixed })
+            .map(|(_, k)| KindMotion {
+                inverse_mass: 1.0 / k.mass,
+                drag: k.drag,
+                medium_drag: k.medium_drag,
+                mobile: !k.fixed,
+            })
             .collect();
         let inertia: Vec<KindInertia> = self
             .kinds
             .iter()
-            .map(|(_, k)| KindInertia { mass: if k.fixed { Real::INFINITY } else { k.mass }, drag: k.drag, medium_drag: k.medium_drag })
+            .map(|(_, k)| KindInertia {
+                mass: if k.fixed { Real::INFINITY } else { k.mass },
+                drag: k.drag,
+                medium_drag: k.medium_drag,
+            })
             .collect();
         let drag = self.kinds.iter().any(|(id, k)| present[id.index()].is_some() && k.drag > 0.0);
         let beta = self.kinds.iter().map(|(_, k)| k.drag).collect();
@@ -425,11 +458,20 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
             &model.law,
             &model.table,
             settings.dynamics(),
-            &SceneExtent { max_radius: &present, inertia: &model.inertia, walls: &self.walls, overlap_cap: settings.overlap_cap },
+            &SceneExtent {
+                max_radius: &present,
+                inertia: &model.inertia,
+                walls: &self.walls,
+                overlap_cap: settings.overlap_cap,
+            },
         );
         world.insert_resource(WallSet { reactions: Vec::new(), walls: self.walls });
         world.insert_resource(Packed::<D> { first_step: true, ..Default::default() });
-        world.insert_resource(Neighbourhood::<D> { list: VerletList::default(), tracker: SkinTracker::new(skin), rebuilds: 0 });
+        world.insert_resource(Neighbourhood::<D> {
+            list: VerletList::default(),
+            tracker: SkinTracker::new(skin),
+            rebuilds: 0,
+        });
         world.insert_resource(Clock::default());
         world.insert_resource(Halt::default());
         world.insert_resource(settings);
@@ -442,13 +484,23 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
 
         // Pack and build the neighbour list once to estimate the critical step.
         let mut prepare = step_schedule();
-        prepare.add_systems((systems::pack::<D>.in_set(TesseraSet::Pack), systems::neighbours::<L, D>.in_set(TesseraSet::Neighbours)));
+        prepare.add_systems((
+            systems::pack::<D>.in_set(TesseraSet::Pack),
+            systems::neighbours::<L, D>.in_set(TesseraSet::Neighbours),
+        ));
         world.resource_mut::<Settings>().recheck_critical = false;
         pool.install(|| prepare.run(&mut world));
         let configuration = {
             let packed = world.resource::<Packed<D>>();
             let hood = world.resource::<Neighbourhood<D>>();
-            systems::configuration_step(packed, &hood.list, world.resource::<Model<L>>(), world.resource::<Settings>(), world.resource::<WallSet<D>>(), 0.0)
+            systems::configuration_step(
+                packed,
+                &hood.list,
+                world.resource::<Model<L>>(),
+                world.resource::<Settings>(),
+                world.resource::<WallSet<D>>(),
+                0.0,
+            )
         };
         let critical = pair_type.min(configuration);
         let dt = match self.time_step.step {

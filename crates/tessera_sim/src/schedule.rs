@@ -25,8 +25,16 @@ pub enum TesseraSet {
 
 impl TesseraSet {
     /// Every set, in step order.
-    pub const ALL: [Self; 8] =
-        [Self::Rules, Self::Structure, Self::Pack, Self::Neighbours, Self::Forces, Self::Integrate, Self::Writeback, Self::Observe];
+    pub const ALL: [Self; 8] = [
+        Self::Rules,
+        Self::Structure,
+        Self::Pack,
+        Self::Neighbours,
+        Self::Forces,
+        Self::Integrate,
+        Self::Writeback,
+        Self::Observe,
+    ];
 }
 
 /// A schedule with the sets chained and ambiguous system orderings an error.

@@ -1,7 +1,9 @@
 //! A built simulation: stepping, and read access to its state.
 
 use bevy_ecs::{schedule::Schedule, world::World};
-use tessera_core::{InstabilityError, Kind, KindId, KindRegistry, Particle, ParticleId, Position, Radius, Real, Vector, Velocity};
+use tessera_core::{
+    InstabilityError, Kind, KindId, KindRegistry, Particle, ParticleId, Position, Radius, Real, Vector, Velocity,
+};
 use tessera_mechanics::{CriticalStep, PairLaw, Wall, WallReaction};
 
 use crate::{
@@ -58,7 +60,13 @@ pub struct Sim<const D: usize, L: PairLaw> {
 }
 
 impl<const D: usize, L: PairLaw> Sim<D, L> {
-    pub(crate) fn assemble(world: World, schedule: Schedule, pool: rayon::ThreadPool, critical: CriticalStep, threads: usize) -> Self {
+    pub(crate) fn assemble(
+        world: World,
+        schedule: Schedule,
+        pool: rayon::ThreadPool,
+        critical: CriticalStep,
+        threads: usize,
+    ) -> Self {
         Self { world, schedule, pool, critical, threads, law: std::marker::PhantomData }
     }
 

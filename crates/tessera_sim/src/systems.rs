@@ -162,13 +162,25 @@ pub(crate) fn configuration_step<L: PairLaw, const D: usize>(
     walls: &WallSet<D>,
     time: Real,
 ) -> CriticalStep {
-    let scene = SceneExtent { max_radius: &[], inertia: &model.inertia, walls: &walls.walls, overlap_cap: settings.overlap_cap };
+    let scene = SceneExtent {
+        max_radius: &[],
+        inertia: &model.inertia,
+        walls: &walls.walls,
+        overlap_cap: settings.overlap_cap,
+    };
     configuration_critical_step(&model.law, &model.table, settings.dynamics(), &packed.view(), list, &scene, time)
 }
 
-fn time_step_error<const D: usize>(packed: &Packed<D>, clock: &Clock, settings: &Settings, critical: &CriticalStep) -> InstabilityError {
+fn time_step_error<const D: usize>(
+    packed: &Packed<D>,
+    clock: &Clock,
+    settings: &Settings,
+    critical: &CriticalStep,
+) -> InstabilityError {
     let (particle, partner) = match critical.source {
-        CriticalSource::Particle { index, partner } => (ParticleId(packed.id[index]), partner.map(|j| ParticleId(packed.id[j]))),
+        CriticalSource::Particle { index, partner } => {
+            (ParticleId(packed.id[index]), partner.map(|j| ParticleId(packed.id[j])))
+        }
         _ => (ParticleId(u64::MAX), None),
     };
     InstabilityError {
@@ -196,7 +208,13 @@ pub(crate) fn forces<L: PairLaw, const D: usize>(
     if halt.0.is_some() {
         return;
     }
-    let fm = ForceModel { law: &model.law, table: &model.table, beta: &model.beta, drag: model.drag, contact: settings.track_contact };
+    let fm = ForceModel {
+        law: &model.law,
+        table: &model.table,
+        beta: &model.beta,
+        drag: model.drag,
+        contact: settings.track_contact,
+    };
     let packed = &mut *packed;
     let mut sums = std::mem::take(&mut packed.sums);
     let view = packed.view();
@@ -305,7 +323,13 @@ fn deepest_neighbour<const D: usize>(packed: &Packed<D>, list: &VerletList, i: u
 type WritebackQuery<'w, 's, const D: usize> = Query<
     'w,
     's,
-    (&'static PackSlot, &'static mut Position<D>, &'static mut Velocity<D>, Option<&'static mut Force<D>>, Option<&'static mut ContactForce>),
+    (
+        &'static PackSlot,
+        &'static mut Position<D>,
+        &'static mut Velocity<D>,
+        Option<&'static mut Force<D>>,
+        Option<&'static mut ContactForce>,
+    ),
 >;
 
 /// Copies the advanced state back into the components.

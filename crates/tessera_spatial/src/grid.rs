@@ -38,13 +38,7 @@ impl<const D: usize> CellGrid<D> {
             side *= 2.0;
             dims = dims_for(&extent, side);
         }
-        let mut grid = Self {
-            origin: lo,
-            inv_cell: 1.0 / side,
-            dims,
-            cell_start: Vec::new(),
-            members: Vec::new(),
-        };
+        let mut grid = Self { origin: lo, inv_cell: 1.0 / side, dims, cell_start: Vec::new(), members: Vec::new() };
         let n_cells = dims.iter().product::<usize>();
         let cells: Vec<usize> = positions.iter().map(|x| grid.linear(grid.cell_of(x))).collect();
         let mut start = vec![0u32; n_cells + 1];
@@ -128,11 +122,8 @@ impl<const D: usize> CellGrid<D> {
     /// The permutation that sorts particles by (cell, then `key`): applied to the
     /// packed buffers it puts spatial neighbours next to each other in memory.
     pub fn spatial_order(&self, positions: &[Vector<D>], key: &[u64]) -> Vec<u32> {
-        let mut order: Vec<(usize, u64, u32)> = positions
-            .iter()
-            .enumerate()
-            .map(|(i, x)| (self.linear(self.cell_of(x)), key[i], i as u32))
-            .collect();
+        let mut order: Vec<(usize, u64, u32)> =
+            positions.iter().enumerate().map(|(i, x)| (self.linear(self.cell_of(x)), key[i], i as u32)).collect();
         order.sort_unstable();
         order.into_iter().map(|(_, _, i)| i).collect()
     }
@@ -145,11 +136,7 @@ fn bounding_box<const D: usize>(positions: &[Vector<D>]) -> (Vector<D>, Vector<D
         lo = lo.inf(x);
         hi = hi.sup(x);
     }
-    if positions.is_empty() {
-        (Vector::zeros(), Vector::zeros())
-    } else {
-        (lo, hi)
-    }
+    if positions.is_empty() { (Vector::zeros(), Vector::zeros()) } else { (lo, hi) }
 }
 
 fn dims_for<const D: usize>(extent: &Vector<D>, side: Real) -> [usize; D] {
@@ -167,7 +154,8 @@ mod tests {
 
     #[test]
     fn adjacent_cells_cover_the_block_in_order() {
-        let x: Vec<Vector<3>> = (0..27).map(|i| Vector::new((i % 3) as f64, ((i / 3) % 3) as f64, (i / 9) as f64)).collect();
+        let x: Vec<Vector<3>> =
+            (0..27).map(|i| Vector::new((i % 3) as f64, ((i / 3) % 3) as f64, (i / 9) as f64)).collect();
         let grid = CellGrid::build(&x, 1.0);
         assert_eq!(grid.dims(), [3, 3, 3]);
         let mut seen = Vec::new();

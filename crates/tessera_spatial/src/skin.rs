@@ -43,18 +43,14 @@ impl<const D: usize> SkinTracker<D> {
             return true;
         }
         let half = 0.5 * self.skin;
-        positions
-            .par_chunks(CHUNK)
-            .zip(radii.par_chunks(CHUNK))
-            .enumerate()
-            .any(|(c, (x, r))| {
-                let base = c * CHUNK;
-                x.iter().zip(r).enumerate().any(|(k, (x, r))| {
-                    let i = base + k;
-                    let grow = (r - self.radii[i]).max(0.0);
-                    (x - self.positions[i]).norm() + grow > half
-                })
+        positions.par_chunks(CHUNK).zip(radii.par_chunks(CHUNK)).enumerate().any(|(c, (x, r))| {
+            let base = c * CHUNK;
+            x.iter().zip(r).enumerate().any(|(k, (x, r))| {
+                let i = base + k;
+                let grow = (r - self.radii[i]).max(0.0);
+                (x - self.positions[i]).norm() + grow > half
             })
+        })
     }
 }
 

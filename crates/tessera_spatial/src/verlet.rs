@@ -117,7 +117,8 @@ pub fn brute_force_neighbours<const D: usize>(
             (0..positions.len())
                 .filter(|&j| {
                     j != i
-                        && range(i, j).is_some_and(|r| (positions[j] - positions[i]).norm_squared() < (r + skin) * (r + skin))
+                        && range(i, j)
+                            .is_some_and(|r| (positions[j] - positions[i]).norm_squared() < (r + skin) * (r + skin))
                 })
                 .map(|j| j as u32)
                 .collect()

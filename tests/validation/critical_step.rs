@@ -1,0 +1,121 @@
+//! Case 9: the critical-step estimator.
+//! (a) A Hertz pair of kinds with different masses, at the overlap cap: the
+//!     estimator equals `(2/w)(sqrt(1 + xi^2) - xi)` with `k = 1.5 k^r sqrt(R*)
+//!     sqrt(alpha_max)`, the reduced mass and the pair's damping (1e-12).
+//! (b) Packed clusters of springs with random masses: the estimate lies below
+//!     the stability limit found by bisection, and above 0.3 x it (not uselessly small).
+
+use rand::{RngExt, SeedableRng};
+use tessera::prelude::*;
+
+use crate::common::{LinearSpring, kind, registry, relative, spring_builder};
+
+fn hertz_pair<const D: usize>() {
+    let a = kind("A", |k| {
+        k.attraction_stiffness = 0.0;
+        k.youngs_modulus = 2e3;
+        k.mass = 2e-7;
+        k.drag = 0.01;
+    });
+    let b = kind("B", |k| {
+        k.attraction_stiffness = 0.0;
+        k.radius = 0.15e-6;
+        k.youngs_modulus = 1e4;
+        k.mass = 5e-8;
+        k.drag = 0.002;
+    });
+    let (ka, kb) = (a.clone(), b.clone());
+    let mut builder = SimBuilder::<D>::new()
+        .kinds(registry(vec![a, b]))
+        .interactions(InteractionSpec { pairs: Vec::new() }.with_pair("A", "B"))
+        .threads(1);
+    builder.add_particle(ParticleSpec::new(KindId(0), Vector::zeros()));
+    builder.add_particle(ParticleSpec::new(KindId(1), Vector::from_fn(|d, _| if d == 0 { 20e-6 } else { 0.0 })));
+    let sim = builder.build().unwrap();
+
+    let kr = 4.0 / 3.0 / (ka.compliance() + kb.compliance());
+    let r_star = ka.radius * kb.radius / (ka.radius + kb.radius);
+    let alpha_max = TimeStepPolicy::default().overlap_cap * ka.radius.min(kb.radius);
+    let k = 1.5 * kr * r_star.sqrt() * alpha_max.sqrt();
+    let m_star = ka.mass * kb.mass / (ka.mass + kb.mass);
+    let omega = (k / m_star).sqrt();
+    let xi = (ka.drag / ka.mass + kb.drag / kb.mass) / (2.0 * omega);
+    // (2/w)(sqrt(1 + xi^2) - xi), written as 2 / (w (sqrt(1 + xi^2) + xi)) to avoid cancellation at large xi
+    let theory = 2.0 / (omega * ((1.0 + xi * xi).sqrt() + xi));
+    assert!(relative(sim.critical_step().dt, theory) < 1e-12, "{} vs {theory}", sim.critical_step().dt);
+}
+
+#[test]
+fn hertz_pair_estimate_is_exact() {
+    hertz_pair::<2>();
+    hertz_pair::<3>();
+}
+
+/// A lattice patch of springs at rest (triangular in 2D, fcc in 3D, nearest
+/// neighbours only), random masses 1 or 3 and a small random perturbation: a
+/// linear system whose stability limit bisection finds sharply.
+fn packed<const D: usize>(seed: u64, dt: Option<f64>) -> Sim<D, LinearSpring> {
+    let spring = |name: &str, mass: f64| {
+        kind(name, move |k| {
+            k.radius = 0.5;
+            k.mass = mass;
+            k.drag = 0.0;
+            k.attraction_stiffness = 1.0;
+            k.influence_radius = 0.3;
+        })
+    };
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+    let policy = match dt {
+        Some(dt) => TimeStepPolicy { allow_above_critical: true, ..TimeStepPolicy::fixed(dt) },
+        None => TimeStepPolicy::auto(1.0),
+    };
+    let mut b =
+        spring_builder::<D>(registry(vec![spring("L", 1.0), spring("H", 3.0)]), &[("L", "L"), ("L", "H"), ("H", "H")])
+            .time_step(policy);
+    let n = 4i32;
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in if D == 2 { 0..=0 } else { -n..=n } {
+                let site = if D == 2 {
+                    [i as f64 + 0.5 * j as f64, j as f64 * 3f64.sqrt() / 2.0, 0.0]
+                } else if (i + j + k) % 2 == 0 {
+                    [i as f64 / 2f64.sqrt(), j as f64 / 2f64.sqrt(), k as f64 / 2f64.sqrt()]
+                } else {
+                    continue;
+                };
+                if site.iter().map(|c| c * c).sum::<f64>() > (n as f64 * 0.8).powi(2) {
+                    continue;
+                }
+                let x = Vector::<D>::from_fn(|d, _| site[d] + (rng.random::<f64>() - 0.5) * 1e-3);
+                let heavy = rng.random::<f64>() < 0.5;
+                b.add_particle(ParticleSpec::new(KindId(heavy as u16), x));
+            }
+        }
+    }
+    b.build().unwrap()
+}
+
+fn stable<const D: usize>(seed: u64, dt: f64) -> bool {
+    let mut sim = packed::<D>(seed, Some(dt));
+    sim.run_steps(4000).is_ok()
+}
+
+fn bisection<const D: usize>() {
+    for seed in 1..=3 {
+        let estimate = packed::<D>(seed, None).critical_step().dt;
+        let (mut lo, mut hi) = (0.1 * estimate, 20.0 * estimate);
+        assert!(stable::<D>(seed, lo) && !stable::<D>(seed, hi));
+        for _ in 0..12 {
+            let mid = 0.5 * (lo + hi);
+            if stable::<D>(seed, mid) { lo = mid } else { hi = mid }
+        }
+        assert!(estimate <= hi, "{D}D seed {seed}: estimate {estimate} above the limit in [{lo}, {hi}]");
+        assert!(estimate >= 0.3 * lo, "{D}D seed {seed}: estimate {estimate} below 0.3 x the limit {lo}");
+    }
+}
+
+#[test]
+fn estimate_brackets_the_bisected_limit() {
+    bisection::<2>();
+    bisection::<3>();
+}

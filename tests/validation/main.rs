@@ -1,0 +1,17 @@
+//! Validation of the engine core against exact theory and the paper's equations:
+//! the cases 1-9 of the validation table in `docs/validation.md`, determinism
+//! across thread counts, and the wall reaction balance.
+
+mod common;
+
+mod conservation;
+mod critical_step;
+mod damping;
+mod determinism;
+mod drag;
+mod equilibrium;
+mod hertz_collision;
+mod neighbours;
+mod oscillator;
+mod pair_law;
+mod walls;
