@@ -170,18 +170,18 @@ mod tests {
     use super::*;
 
     struct Spring(Real);
-    impl GatheredForces<1> for Spring {
-        fn pair_force(&self, _: usize) -> Vector<1> {
-            Vector::new(self.0)
+    impl GatheredForces<2> for Spring {
+        fn pair_force(&self, _: usize) -> Vector<2> {
+            Vector::<2>::new(self.0, 0.0)
         }
-        fn neighbour_mean_velocity(&self, _: usize) -> Option<Vector<1>> {
+        fn neighbour_mean_velocity(&self, _: usize) -> Option<Vector<2>> {
             None
         }
     }
 
     fn one_step(integrator: Integrator, first: bool, force: Real) -> (Real, Real) {
         let motion = [KindMotion { inverse_mass: 0.5, drag: 0.0, medium_drag: 1.0, mobile: true }];
-        let (mut x, mut v) = (vec![Vector::new(1.0)], vec![Vector::new(2.0)]);
+        let (mut x, mut v) = (vec![Vector::<2>::new(1.0, 0.0)], vec![Vector::<2>::new(2.0, 0.0)]);
         let (mut f, mut fd) = (vec![Vector::zeros()], vec![Vector::zeros()]);
         let state = StepState { position: &mut x, velocity: &mut v, total_force: &mut f, drag_force: &mut fd };
         advance(integrator, 0.1, first, &motion, &[0], &[100.0], &[], &Spring(force), &Guard::default(), state)
@@ -205,7 +205,7 @@ mod tests {
     fn guard_reports_non_finite_and_large_steps() {
         let motion = [KindMotion { inverse_mass: 1.0, drag: 0.0, medium_drag: 0.0, mobile: true }];
         let run = |force: Real| {
-            let (mut x, mut v) = (vec![Vector::<1>::zeros(); 3], vec![Vector::zeros(); 3]);
+            let (mut x, mut v) = (vec![Vector::<2>::zeros(); 3], vec![Vector::zeros(); 3]);
             let (mut f, mut fd) = (vec![Vector::zeros(); 3], vec![Vector::zeros(); 3]);
             let state = StepState { position: &mut x, velocity: &mut v, total_force: &mut f, drag_force: &mut fd };
             advance(

@@ -175,7 +175,7 @@ impl<L: PairLaw> InteractionTable<L> {
                         Some(c) => *c,
                         None => law
                             .mix(kinds.get(i), kinds.get(j), i == j)
-                            .map_err(|e| ParameterError::new(format!("{field}"), e.value, e.rule))?,
+                            .map_err(|e| ParameterError::new(field.clone(), e.value, e.rule))?,
                     };
                     law.apply_override(&mut coeff, &pair.overrides, &format!("{field}.overrides"))?;
                     *slot = Some(coeff);

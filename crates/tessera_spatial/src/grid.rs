@@ -73,11 +73,7 @@ impl<const D: usize> CellGrid<D> {
     /// Row-major linear index of grid coordinates `c`.
     #[inline]
     pub fn linear(&self, c: [usize; D]) -> usize {
-        let mut index = 0;
-        for d in 0..D {
-            index = index * self.dims[d] + c[d];
-        }
-        index
+        c.iter().zip(&self.dims).fold(0, |index, (&c, &n)| index * n + c)
     }
 
     /// Number of cells along each axis.
@@ -95,12 +91,8 @@ impl<const D: usize> CellGrid<D> {
     /// (the 3^D block, clipped at the grid edges), in ascending linear order.
     #[inline]
     pub fn for_each_adjacent_cell(&self, c: [usize; D], mut visit: impl FnMut(usize)) {
-        let mut lo = [0usize; D];
-        let mut hi = [0usize; D];
-        for d in 0..D {
-            lo[d] = c[d].saturating_sub(1);
-            hi[d] = (c[d] + 1).min(self.dims[d] - 1);
-        }
+        let lo: [usize; D] = std::array::from_fn(|d| c[d].saturating_sub(1));
+        let hi: [usize; D] = std::array::from_fn(|d| (c[d] + 1).min(self.dims[d] - 1));
         let mut cur = lo;
         loop {
             visit(self.linear(cur));
@@ -140,12 +132,10 @@ fn bounding_box<const D: usize>(positions: &[Vector<D>]) -> (Vector<D>, Vector<D
 }
 
 fn dims_for<const D: usize>(extent: &Vector<D>, side: Real) -> [usize; D] {
-    let mut dims = [1usize; D];
-    for d in 0..D {
+    std::array::from_fn(|d| {
         let n = (extent[d] / side).floor();
-        dims[d] = if n.is_finite() && n >= 0.0 { (n as usize).saturating_add(1) } else { 1 };
-    }
-    dims
+        if n.is_finite() && n >= 0.0 { (n as usize).saturating_add(1) } else { 1 }
+    })
 }
 
 #[cfg(test)]
@@ -155,7 +145,7 @@ mod tests {
     #[test]
     fn adjacent_cells_cover_the_block_in_order() {
         let x: Vec<Vector<3>> =
-            (0..27).map(|i| Vector::new((i % 3) as f64, ((i / 3) % 3) as f64, (i / 9) as f64)).collect();
+            (0..27).map(|i| Vector::<3>::new((i % 3) as f64, ((i / 3) % 3) as f64, (i / 9) as f64)).collect();
         let grid = CellGrid::build(&x, 1.0);
         assert_eq!(grid.dims(), [3, 3, 3]);
         let mut seen = Vec::new();
@@ -169,7 +159,7 @@ mod tests {
     #[test]
     fn far_outlier_does_not_explode_memory() {
         let mut x = vec![Vector::<2>::zeros(); 10];
-        x.push(Vector::new(1.0e9, 1.0e9));
+        x.push(Vector::<2>::new(1.0e9, 1.0e9));
         let grid = CellGrid::build(&x, 1.0);
         assert!(grid.dims().iter().product::<usize>() <= 64);
         let total: usize = (0..grid.dims().iter().product()).map(|c| grid.members(c).len()).sum();

@@ -142,7 +142,7 @@ mod tests {
         for (seed, skin) in [(1, 0.0), (2, 0.05), (3, 0.25)] {
             let (x, r) = random_cloud::<D>(600, 6.0, seed);
             // kinds by index parity; odd-odd pairs are "blank" (never interact)
-            let range = |i: usize, j: usize| (i % 2 == 0 || j % 2 == 0).then(|| r[i] + r[j] + 0.4);
+            let range = |i: usize, j: usize| (i.is_multiple_of(2) || j.is_multiple_of(2)).then(|| r[i] + r[j] + 0.4);
             let list = VerletList::build(&x, 0.6 + 0.4, skin, range);
             let reference = brute_force_neighbours(&x, skin, range);
             for (i, expected) in reference.iter().enumerate() {
