@@ -18,8 +18,8 @@ use crate::{PackedParticles, PairLaw, PairSum, Relation, kernel::ForceModel};
 /// ```
 /// use tessera_core::{KindId, Vector};
 /// use tessera_mechanics::Wall;
-/// let floor = Wall::<2>::fixed("floor", KindId(5), Vector::new(0.0, 1.0), Vector::zeros());
-/// assert_eq!(floor.signed_distance(&Vector::new(3.0, 2.0), 0.0), 2.0);
+/// let floor = Wall::<2>::fixed("floor", KindId(5), Vector::<2>::new(0.0, 1.0), Vector::zeros());
+/// assert_eq!(floor.signed_distance(&Vector::<2>::new(3.0, 2.0), 0.0), 2.0);
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
