@@ -3,7 +3,7 @@
 //!
 //! Run: `cargo bench -p tessera_bench --bench model_only_what_is_used`
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use tessera::prelude::*;
 
@@ -19,20 +19,51 @@ fn patch(builder: &mut SimBuilder<2>, n: usize, a: KindId, b: KindId) {
     }
 }
 
-fn step_cost(c: &mut Criterion, name: &str, mut sim: Sim<2, PaperLaw>) {
-    c.bench_function(name, |bench| bench.iter(|| black_box(sim.step()).ok()));
+/// Times 10 steps from the same fresh state (built outside the timing), so that
+/// every variant measures the same configuration.
+fn step_cost(c: &mut Criterion, name: &str, make: impl Fn() -> Sim<2, PaperLaw>) {
+    c.bench_function(name, |bench| {
+        bench.iter_batched(
+            &make,
+            |mut sim| {
+                sim.run_steps(10).expect("benchmark scenes are stable");
+                black_box(sim.clock())
+            },
+            BatchSize::PerIteration,
+        )
+    });
 }
 
-fn scene(kinds: KindRegistry, spec: InteractionSpec<PaperOverride>, a: &str, b: &str) -> Sim<2, PaperLaw> {
+/// The paper's kinds with Table 4's round-cell values for the cytoplasm.
+fn calibrated() -> KindRegistry {
+    let mut kinds = KindRegistry::paper();
+    for name in ["C", "N"] {
+        let id = kinds.id(name).unwrap();
+        let mut k = kinds.get(id).clone();
+        k.youngs_modulus = 1.0e3;
+        k.attraction_force = 2.5e-12;
+        k.drag = 0.002;
+        kinds.update(id, k).unwrap();
+    }
+    kinds
+}
+
+fn scene(kinds: &KindRegistry, spec: &InteractionSpec<PaperOverride>, a: &str, b: &str) -> Sim<2, PaperLaw> {
     let (ka, kb) = (kinds.id(a).unwrap(), kinds.id(b).unwrap());
-    let mut builder = SimBuilder::<2>::new().kinds(kinds).interactions(spec).threads(1);
+    // a generous guard: these scenes measure cost, and the undamped variant swings hard
+    let mut builder = SimBuilder::<2>::new()
+        .kinds(kinds.clone())
+        .interactions(spec.clone())
+        .guard(Guard { max_step_fraction: 10.0 })
+        .threads(1);
     patch(&mut builder, 64, ka, kb);
     builder.build().unwrap()
 }
 
 fn unused_kinds(c: &mut Criterion) {
-    let paper = KindRegistry::paper();
-    step_cost(c, "kinds/6_registered", scene(paper.clone(), InteractionSpec::paper(), "C", "C"));
+    let paper = calibrated();
+    let spec = InteractionSpec::paper();
+    step_cost(c, "kinds/6_registered", || scene(&paper, &spec, "C", "C"));
     let mut many = paper.clone();
     let mut spec = InteractionSpec::paper();
     for n in 0..58 {
@@ -41,24 +72,27 @@ fn unused_kinds(c: &mut Criterion) {
         many.register(k).unwrap();
         spec = spec.with_pair(&format!("extra{n}"), "C");
     }
-    step_cost(c, "kinds/64_registered", scene(many, spec, "C", "C"));
+    step_cost(c, "kinds/64_registered", || scene(&many, &spec, "C", "C"));
 }
 
 fn drag(c: &mut Criterion) {
-    let mut kinds = KindRegistry::paper();
+    let mut kinds = calibrated();
+    let spec = InteractionSpec::paper();
     let id = kinds.id("C").unwrap();
-    step_cost(c, "drag/on", scene(kinds.clone(), InteractionSpec::paper(), "C", "C"));
+    let with_drag = kinds.clone();
+    step_cost(c, "drag/on", || scene(&with_drag, &spec, "C", "C"));
     let mut no_drag = kinds.get(id).clone();
     no_drag.drag = 0.0;
     kinds.update(id, no_drag).unwrap();
-    step_cost(c, "drag/off", scene(kinds, InteractionSpec::paper(), "C", "C"));
+    step_cost(c, "drag/off", || scene(&kinds, &spec, "C", "C"));
 }
 
 fn blank_pairs(c: &mut Criterion) {
     // M and N particles interleaved: Table 1 leaves M-N blank
-    let kinds = KindRegistry::paper();
-    step_cost(c, "pairs/m_n_blank", scene(kinds.clone(), InteractionSpec::paper(), "M", "N"));
-    step_cost(c, "pairs/m_n_enabled", scene(kinds, InteractionSpec::paper().with_pair("M", "N"), "M", "N"));
+    let kinds = calibrated();
+    let (blank, enabled) = (InteractionSpec::paper(), InteractionSpec::paper().with_pair("M", "N"));
+    step_cost(c, "pairs/m_n_blank", || scene(&kinds, &blank, "M", "N"));
+    step_cost(c, "pairs/m_n_enabled", || scene(&kinds, &enabled, "M", "N"));
 }
 
 criterion_group!(benches, unused_kinds, drag, blank_pairs);
