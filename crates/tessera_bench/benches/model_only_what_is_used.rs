@@ -49,6 +49,18 @@ fn calibrated() -> KindRegistry {
 }
 
 fn scene(kinds: &KindRegistry, spec: &InteractionSpec<PaperOverride>, a: &str, b: &str) -> Sim<2, PaperLaw> {
+    scene_with_skin(kinds, spec, a, b, None)
+}
+
+/// A skin wide enough that no rebuild happens in the timed steps isolates the
+/// force pass (the undamped variant moves faster and would rebuild more often).
+fn scene_with_skin(
+    kinds: &KindRegistry,
+    spec: &InteractionSpec<PaperOverride>,
+    a: &str,
+    b: &str,
+    skin: Option<Real>,
+) -> Sim<2, PaperLaw> {
     let (ka, kb) = (kinds.id(a).unwrap(), kinds.id(b).unwrap());
     // a generous guard: these scenes measure cost, and the undamped variant swings hard
     let mut builder = SimBuilder::<2>::new()
@@ -56,6 +68,9 @@ fn scene(kinds: &KindRegistry, spec: &InteractionSpec<PaperOverride>, a: &str, b
         .interactions(spec.clone())
         .guard(Guard { max_step_fraction: 10.0 })
         .threads(1);
+    if let Some(skin) = skin {
+        builder = builder.skin(skin);
+    }
     patch(&mut builder, 64, ka, kb);
     builder.build().unwrap()
 }
@@ -80,11 +95,12 @@ fn drag(c: &mut Criterion) {
     let spec = InteractionSpec::paper();
     let id = kinds.id("C").unwrap();
     let with_drag = kinds.clone();
-    step_cost(c, "drag/on", || scene(&with_drag, &spec, "C", "C"));
+    let wide = Some(1.0e-6);
+    step_cost(c, "drag/on", || scene_with_skin(&with_drag, &spec, "C", "C", wide));
     let mut no_drag = kinds.get(id).clone();
     no_drag.drag = 0.0;
     kinds.update(id, no_drag).unwrap();
-    step_cost(c, "drag/off", || scene(&kinds, &spec, "C", "C"));
+    step_cost(c, "drag/off", || scene_with_skin(&kinds, &spec, "C", "C", wide));
 }
 
 fn blank_pairs(c: &mut Criterion) {
