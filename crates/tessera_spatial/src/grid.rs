@@ -11,7 +11,7 @@ const MAX_CELLS_PER_PARTICLE: usize = 4;
 /// ```
 /// use tessera_core::Vector;
 /// use tessera_spatial::CellGrid;
-/// let x = vec![Vector::<2>::new(0.0, 0.0), Vector::new(0.5, 0.0), Vector::new(3.0, 3.0)];
+/// let x: Vec<Vector<2>> = vec![[0.0, 0.0].into(), [0.5, 0.0].into(), [3.0, 3.0].into()];
 /// let grid = CellGrid::build(&x, 1.0);
 /// assert_eq!(grid.cell_of(&x[0]), grid.cell_of(&x[1]));
 /// assert_ne!(grid.cell_of(&x[0]), grid.cell_of(&x[2]));

@@ -11,7 +11,7 @@ use crate::{CHUNK, CellGrid};
 /// ```
 /// use tessera_core::Vector;
 /// use tessera_spatial::VerletList;
-/// let x = vec![Vector::<2>::new(0.0, 0.0), Vector::new(1.0, 0.0), Vector::new(5.0, 0.0)];
+/// let x: Vec<Vector<2>> = vec![[0.0, 0.0].into(), [1.0, 0.0].into(), [5.0, 0.0].into()];
 /// // every pair interacts up to a centre distance of 1.5, skin 0.1
 /// let list = VerletList::build(&x, 1.5, 0.1, |_, _| Some(1.5));
 /// assert_eq!(list.neighbours(0), &[1]);
