@@ -90,3 +90,19 @@ pub fn along_x<const D: usize>(x: Real) -> Vector<D> {
 pub fn relative(a: Real, b: Real) -> Real {
     (a - b).abs() / b.abs().max(Real::MIN_POSITIVE)
 }
+
+/// A unit spring system: kind `B` (mass 1 kg, drag `drag`) and a fixed anchor `A`,
+/// both of radius 0.5 m with spring constant 1 N/m acting within 0.5 m of contact.
+pub fn body_and_anchor(drag: Real) -> KindRegistry {
+    let spring = |name: &str, fixed: bool, drag: Real| {
+        kind(name, |k| {
+            k.radius = 0.5;
+            k.mass = 1.0;
+            k.fixed = fixed;
+            k.drag = drag;
+            k.attraction_stiffness = 1.0;
+            k.influence_radius = 0.5;
+        })
+    };
+    registry(vec![spring("B", false, drag), spring("A", true, 0.0)])
+}

@@ -8,24 +8,10 @@
 
 use tessera::prelude::*;
 
-use crate::common::{LinearSpring, along_x, kind, registry, relative, spring_builder};
+use crate::common::{LinearSpring, along_x, body_and_anchor, relative, spring_builder};
 
 fn damped<const D: usize>(xi: f64, dt: Option<f64>) -> Sim<D, LinearSpring> {
-    let body = kind("B", |k| {
-        k.radius = 0.5;
-        k.mass = 1.0;
-        k.drag = 2.0 * xi;
-        k.attraction_stiffness = 1.0;
-        k.influence_radius = 0.5;
-    });
-    let anchor = kind("A", |k| {
-        k.radius = 0.5;
-        k.fixed = true;
-        k.drag = 0.0;
-        k.attraction_stiffness = 1.0;
-        k.influence_radius = 0.5;
-    });
-    let kinds = registry(vec![body, anchor]);
+    let kinds = body_and_anchor(2.0 * xi);
     let (b_id, a_id) = (kinds.id("B").unwrap(), kinds.id("A").unwrap());
     let policy = match dt {
         Some(dt) => TimeStepPolicy { allow_above_critical: true, ..TimeStepPolicy::fixed(dt) },

@@ -9,28 +9,15 @@
 
 use tessera::prelude::*;
 
-use crate::common::{along_x, kind, registry, spring_builder};
+use crate::common::{along_x, body_and_anchor, spring_builder};
 
+/// Spring constant and mass of `body_and_anchor`.
 const K: f64 = 1.0;
 const M: f64 = 1.0;
 const A: f64 = 1e-3;
 
 fn oscillator<const D: usize>(dt: f64, allow: bool) -> Result<Sim<D, crate::common::LinearSpring>, BuildError> {
-    let body = kind("B", |k| {
-        k.radius = 0.5;
-        k.mass = M;
-        k.drag = 0.0;
-        k.attraction_stiffness = K;
-        k.influence_radius = 0.5;
-    });
-    let anchor = kind("A", |k| {
-        k.radius = 0.5;
-        k.fixed = true;
-        k.drag = 0.0;
-        k.attraction_stiffness = K;
-        k.influence_radius = 0.5;
-    });
-    let kinds = registry(vec![body, anchor]);
+    let kinds = body_and_anchor(0.0);
     let (b_id, a_id) = (kinds.id("B").unwrap(), kinds.id("A").unwrap());
     let mut policy = TimeStepPolicy::fixed(dt);
     policy.allow_above_critical = allow;
