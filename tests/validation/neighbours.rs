@@ -96,3 +96,30 @@ fn verlet_list_matches_brute_force_while_moving_3d() {
         moving_system::<3>(skin, seed);
     }
 }
+
+/// Two B particles in range (B-B is blank) feel nothing; once one becomes A, the
+/// list is rebuilt for the new pair range and the A-B pair is found. A scene at
+/// rest keeps the list it was built with.
+#[test]
+fn kind_change_rebuilds_and_rest_does_not() {
+    let mut b = SimBuilder::<2>::new().kinds(kinds()).interactions(spec()).time_step(TimeStepPolicy::fixed(1e-6));
+    b.add_particle(ParticleSpec::new(KindId(1), Vector::<2>::new(0.0, 0.0)));
+    b.add_particle(ParticleSpec::new(KindId(1), Vector::<2>::new(0.7e-6, 0.0)));
+    let mut sim = b.build().unwrap();
+    sim.run_steps(3).unwrap();
+    assert_eq!(sim.neighbour_rebuilds(), 1, "particles at rest keep the list built at set-up");
+    assert_eq!(sim.last_forces()[0].pair, Vector::<2>::zeros(), "B-B is blank");
+    {
+        let world = sim.world_mut();
+        let mut q = world.query::<(&Particle, &mut Kind)>();
+        for (p, mut k) in q.iter_mut(world) {
+            if p.0 == ParticleId(0) {
+                k.0 = KindId(0);
+            }
+        }
+    }
+    sim.step().unwrap();
+    assert_eq!(sim.neighbour_rebuilds(), 2, "a kind change rebuilds the list");
+    // inside delta (gap 0.2 um of 0.5 um): attraction towards the partner
+    assert!(sim.last_forces()[0].pair.x > 0.0, "the A-B pair attracts after the change");
+}

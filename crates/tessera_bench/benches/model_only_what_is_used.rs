@@ -49,28 +49,8 @@ fn calibrated() -> KindRegistry {
 }
 
 fn scene(kinds: &KindRegistry, spec: &InteractionSpec<PaperOverride>, a: &str, b: &str) -> Sim<2, PaperLaw> {
-    scene_with_skin(kinds, spec, a, b, None)
-}
-
-/// A skin wide enough that no rebuild happens in the timed steps isolates the
-/// force pass (the undamped variant moves faster and would rebuild more often).
-fn scene_with_skin(
-    kinds: &KindRegistry,
-    spec: &InteractionSpec<PaperOverride>,
-    a: &str,
-    b: &str,
-    skin: Option<Real>,
-) -> Sim<2, PaperLaw> {
     let (ka, kb) = (kinds.id(a).unwrap(), kinds.id(b).unwrap());
-    // a generous guard: these scenes measure cost, and the undamped variant swings hard
-    let mut builder = SimBuilder::<2>::new()
-        .kinds(kinds.clone())
-        .interactions(spec.clone())
-        .guard(Guard { max_step_fraction: 10.0 })
-        .threads(1);
-    if let Some(skin) = skin {
-        builder = builder.skin(skin);
-    }
+    let mut builder = SimBuilder::<2>::new().kinds(kinds.clone()).interactions(spec.clone()).threads(1);
     patch(&mut builder, 64, ka, kb);
     builder.build().unwrap()
 }
@@ -90,17 +70,45 @@ fn unused_kinds(c: &mut Criterion) {
     step_cost(c, "kinds/64_registered", || scene(&many, &spec, "C", "C"));
 }
 
+/// Positions of the C patch after `steps` steps with a strong medium drag: a
+/// configuration at rest (speeds near 1e-6 m/s), so that the timed steps of both
+/// drag variants move too little to rebuild the neighbour list.
+fn relaxed_patch(kinds: &KindRegistry, spec: &InteractionSpec<PaperOverride>, steps: u64) -> Vec<Vector<2>> {
+    let mut damped = kinds.clone();
+    let id = damped.id("C").unwrap();
+    let mut k = damped.get(id).clone();
+    k.medium_drag = 1.0e-5;
+    damped.update(id, k).unwrap();
+    let mut sim = scene(&damped, spec, "C", "C");
+    sim.run_steps(steps).expect("the damped patch relaxes stably");
+    sim.positions()
+}
+
+/// The drag pass in isolation: both variants start at rest from the same relaxed
+/// configuration and keep one neighbour list through the timed steps.
 fn drag(c: &mut Criterion) {
-    let mut kinds = calibrated();
+    let with_drag = calibrated();
     let spec = InteractionSpec::paper();
-    let id = kinds.id("C").unwrap();
-    let with_drag = kinds.clone();
-    let wide = Some(1.0e-6);
-    step_cost(c, "drag/on", || scene_with_skin(&with_drag, &spec, "C", "C", wide));
-    let mut no_drag = kinds.get(id).clone();
-    no_drag.drag = 0.0;
-    kinds.update(id, no_drag).unwrap();
-    step_cost(c, "drag/off", || scene_with_skin(&kinds, &spec, "C", "C", wide));
+    let rest = relaxed_patch(&with_drag, &spec, 4000);
+    let mut without_drag = with_drag.clone();
+    let id = without_drag.id("C").unwrap();
+    let mut k = without_drag.get(id).clone();
+    k.drag = 0.0;
+    without_drag.update(id, k).unwrap();
+    let at_rest = |kinds: &KindRegistry| {
+        let mut builder = SimBuilder::<2>::new().kinds(kinds.clone()).interactions(spec.clone()).threads(1);
+        for x in &rest {
+            builder.add_particle(ParticleSpec::new(id, *x));
+        }
+        builder.build().unwrap()
+    };
+    for (name, kinds) in [("drag/on", &with_drag), ("drag/off", &without_drag)] {
+        let mut probe = at_rest(kinds);
+        probe.run_steps(10).expect("the relaxed patch is stable");
+        assert_eq!(probe.neighbour_rebuilds(), 1, "{name}: the timed steps must not rebuild the neighbour list");
+        eprintln!("{name}: {:.0} neighbour entries per particle", probe.neighbour_entries() as f64 / rest.len() as f64);
+        step_cost(c, name, || at_rest(kinds));
+    }
 }
 
 fn blank_pairs(c: &mut Criterion) {

@@ -5,10 +5,8 @@
 //! the pair passes run on the packed buffers.
 
 use bevy_ecs::{
-    change_detection::DetectChanges,
     entity::Entity,
     system::{Query, Res, ResMut},
-    world::Ref,
 };
 use tessera_core::{
     CellId, CellMember, ContactForce, ExternalForce, Force, InstabilityError, InstabilityQuantity, Kind, PackSlot,
@@ -30,7 +28,7 @@ type PackQuery<'w, 's, const D: usize> = Query<
     (
         Entity,
         &'static Particle,
-        Ref<'static, Kind>,
+        &'static Kind,
         &'static Position<D>,
         &'static Velocity<D>,
         &'static Radius,
@@ -52,7 +50,7 @@ pub(crate) fn pack<const D: usize>(
     let count = particles.iter().len();
     let relayout = packed.layout_dirty
         || count != packed.len()
-        || particles.iter().any(|(_, _, kind, .., slot)| *slot == PackSlot::UNASSIGNED || kind.is_changed());
+        || particles.iter().any(|(.., slot)| *slot == PackSlot::UNASSIGNED);
     let packed = &mut *packed;
     if relayout {
         packed.entity.clear();
@@ -76,6 +74,8 @@ pub(crate) fn pack<const D: usize>(
     } else {
         for (_, _, kind, x, v, r, cell, slot) in particles.iter() {
             let s = slot.0 as usize;
+            // a kind change alters pair ranges: the neighbour list must be rebuilt
+            packed.layout_dirty |= packed.kind[s] != kind.0.0;
             packed.kind[s] = kind.0.0;
             packed.cell[s] = cell.map_or(CellId::NONE_PACKED, |c| c.0.0);
             packed.radius[s] = r.0;
