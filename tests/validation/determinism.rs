@@ -5,7 +5,9 @@
 use rand::{RngExt, SeedableRng};
 use tessera::prelude::*;
 
-fn scene<const D: usize>(threads: usize) -> Sim<D, PaperLaw> {
+/// A moving, colliding mixture of M and C in three cells between a floor and a
+/// descending plate.
+pub fn scene<const D: usize>(threads: usize, integrator: Integrator) -> Sim<D, PaperLaw> {
     let mut kinds = KindRegistry::paper();
     let c = kinds.id("C").unwrap();
     let mut soft = kinds.get(c).clone();
@@ -14,7 +16,7 @@ fn scene<const D: usize>(threads: usize) -> Sim<D, PaperLaw> {
     kinds.update(c, soft).unwrap();
     let (m, p) = (kinds.id("M").unwrap(), kinds.id("P").unwrap());
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(11);
-    let mut b = SimBuilder::<D>::new().kinds(kinds).threads(threads).track_contact_force(true);
+    let mut b = SimBuilder::<D>::new().kinds(kinds).threads(threads).integrator(integrator).track_contact_force(true);
     let n = if D == 2 { 2500 } else { 2200 };
     let side = if D == 2 { 20e-6 } else { 6e-6 };
     for i in 0..n {
@@ -30,7 +32,7 @@ fn scene<const D: usize>(threads: usize) -> Sim<D, PaperLaw> {
 }
 
 fn identical<const D: usize>() {
-    let (mut one, mut two) = (scene::<D>(1), scene::<D>(2));
+    let (mut one, mut two) = (scene::<D>(1, Integrator::PaperVerlet), scene::<D>(2, Integrator::PaperVerlet));
     assert_eq!(one.dt(), two.dt());
     one.run_steps(1000).unwrap();
     two.run_steps(1000).unwrap();

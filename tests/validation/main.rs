@@ -1,9 +1,10 @@
 //! Validation of the engine core against exact theory and the paper's equations:
 //! the cases 1-9 of the validation table in `docs/validation.md`, determinism
-//! across thread counts, and the wall reaction balance.
+//! across thread counts, exact checkpoint and restore, and the wall reaction balance.
 
 mod common;
 
+mod checkpoint;
 mod conservation;
 mod critical_step;
 mod damping;

@@ -23,9 +23,11 @@ mod builder;
 mod resources;
 mod schedule;
 mod sim;
+mod state;
 mod systems;
 
 pub use builder::{BuildError, ParticleSpec, Plugin, SimBuilder, TimeStep, TimeStepPolicy};
 pub use resources::{Clock, Halt, Model, Packed, Settings, WallSet};
 pub use schedule::TesseraSet;
 pub use sim::{ForceBreakdown, ParticleSnapshot, Sim, SimError};
+pub use state::{RestoreError, SavedParticle, SimState};

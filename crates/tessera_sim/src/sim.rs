@@ -171,6 +171,18 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         &self.world.resource::<WallSet<D>>().walls
     }
 
+    /// Changes a wall's velocity from now on (m/s), keeping its current position:
+    /// the plane's reference point is moved so that the path stays continuous.
+    /// Returns `false` when there is no wall `index`.
+    pub fn set_wall_velocity(&mut self, index: usize, velocity: Vector<D>) -> bool {
+        let time = self.clock().time;
+        let mut walls = self.world.resource_mut::<WallSet<D>>();
+        let Some(wall) = walls.walls.get_mut(index) else { return false };
+        wall.origin += (wall.velocity - velocity) * time;
+        wall.velocity = velocity;
+        true
+    }
+
     /// Each wall's reaction at the last step, N.
     pub fn wall_reactions(&self) -> &[WallReaction<D>] {
         &self.world.resource::<WallSet<D>>().reactions

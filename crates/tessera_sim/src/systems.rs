@@ -129,9 +129,7 @@ fn rebuild<L: PairLaw, const D: usize>(
     settings: &Settings,
     slots: &mut Query<&mut PackSlot>,
 ) {
-    let skin = settings.skin;
-    let max_radius = packed.radius.iter().copied().fold(0.0, Real::max);
-    let cell = 2.0 * max_radius + model.table.max_range() + skin;
+    let cell = list_cell_size(packed, model, settings);
     let order = CellGrid::build(&packed.position, cell).spatial_order(&packed.position, &packed.id);
     packed.permute(&order);
     let mut new_slot = vec![0u32; order.len()];
@@ -143,14 +141,33 @@ fn rebuild<L: PairLaw, const D: usize>(
             slot.0 = s;
         }
     }
-    let grid = CellGrid::build(&packed.position, cell);
+    build_list(packed, hood, model, settings);
+    hood.rebuilds += 1;
+    packed.layout_dirty = false;
+}
+
+/// Builds the Verlet list over the packed slots as they are (no re-sort) and
+/// records the state it was built from. A checkpoint restores a list by calling
+/// this on the recorded positions, which gives the same list bit for bit.
+pub(crate) fn build_list<L: PairLaw, const D: usize>(
+    packed: &Packed<D>,
+    hood: &mut Neighbourhood<D>,
+    model: &Model<L>,
+    settings: &Settings,
+) {
+    let grid = CellGrid::build(&packed.position, list_cell_size(packed, model, settings));
     let (kind, radius, table) = (&packed.kind, &packed.radius, &model.table);
-    hood.list = VerletList::build_with_grid(&grid, &packed.position, skin, |i, j| {
+    hood.list = VerletList::build_with_grid(&grid, &packed.position, settings.skin, |i, j| {
         table.pair_range(kind[i], kind[j]).map(|gap| radius[i] + radius[j] + gap)
     });
     hood.tracker.record(&packed.position, &packed.radius);
-    hood.rebuilds += 1;
-    packed.layout_dirty = false;
+}
+
+/// The grid cell size: the longest listed distance, so that neighbours are in
+/// adjacent cells.
+fn list_cell_size<L: PairLaw, const D: usize>(packed: &Packed<D>, model: &Model<L>, settings: &Settings) -> Real {
+    let max_radius = packed.radius.iter().copied().fold(0.0, Real::max);
+    2.0 * max_radius + model.table.max_range() + settings.skin
 }
 
 /// The configuration estimate of the critical step for the packed state.

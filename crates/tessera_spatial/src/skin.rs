@@ -37,6 +37,11 @@ impl<const D: usize> SkinTracker<D> {
         self.radii.extend_from_slice(radii);
     }
 
+    /// The positions and radii recorded at the last build.
+    pub fn recorded(&self) -> (&[Vector<D>], &[Real]) {
+        (&self.positions, &self.radii)
+    }
+
     /// Whether the list built at the recorded state may now miss a pair.
     pub fn needs_rebuild(&self, positions: &[Vector<D>], radii: &[Real]) -> bool {
         if positions.len() != self.positions.len() {

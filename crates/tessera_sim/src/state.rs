@@ -1,0 +1,197 @@
+//! The dynamic state of a simulation, saved and restored exactly.
+//!
+//! A checkpoint must let a run continue with the same bits as if it had never
+//! stopped. Besides positions and velocities, that takes the packed slot order
+//! (it fixes the order in which each particle sums its neighbours) and the state
+//! the neighbour list was last built from (it fixes when the list is rebuilt
+//! next). Both are saved; the list itself is rebuilt on restore from the recorded
+//! positions, which reproduces it exactly.
+
+use bevy_ecs::entity::Entity;
+use serde::{Deserialize, Serialize};
+use tessera_core::{
+    CellId, CellMember, ContactForce, Force, Kind, KindId, PackSlot, Particle, ParticleId, Position, Radius, Real,
+    Vector,
+};
+use tessera_mechanics::{PairLaw, Wall};
+
+use crate::{
+    resources::{Clock, Model, Neighbourhood, Packed, Settings, WallSet},
+    sim::Sim,
+    systems::build_list,
+};
+
+/// One particle in a saved state, in packed slot order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SavedParticle<const D: usize> {
+    /// Stable id.
+    pub id: u64,
+    /// Kind index.
+    pub kind: u16,
+    /// Cell id, if the particle belongs to a cell.
+    pub cell: Option<u64>,
+    /// Radius, m.
+    pub radius: Real,
+    /// Position, m.
+    pub position: Vector<D>,
+    /// Integrator velocity, m/s (for velocity Verlet, the half-step velocity).
+    pub velocity: Vector<D>,
+    /// Position at the last neighbour-list build, m.
+    pub listed_position: Vector<D>,
+    /// Radius at the last neighbour-list build, m.
+    pub listed_radius: Real,
+}
+
+/// Everything that evolves during a run (the model and settings come from the
+/// scene and are rebuilt from it).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SimState<const D: usize> {
+    /// Steps taken and simulated time.
+    pub step: u64,
+    /// Simulated time, s.
+    pub time: Real,
+    /// The time step, s.
+    pub dt: Real,
+    /// Whether the next step is the run's first (velocity Verlet's half kick).
+    pub first_step: bool,
+    /// Neighbour-list rebuilds so far.
+    pub rebuilds: u64,
+    /// The walls, with their current motion.
+    pub walls: Vec<Wall<D>>,
+    /// The particles, in packed slot order.
+    pub particles: Vec<SavedParticle<D>>,
+}
+
+/// Why a saved state cannot be restored into a simulation.
+#[derive(Debug, thiserror::Error)]
+pub enum RestoreError {
+    /// The state names a kind the simulation does not have.
+    #[error("particles[{index}].kind: kind index {kind} is not registered ({kinds} kinds)")]
+    UnknownKind {
+        /// Slot of the particle.
+        index: usize,
+        /// The kind index.
+        kind: u16,
+        /// Kinds registered.
+        kinds: usize,
+    },
+    /// The state and the simulation disagree on the number of walls.
+    #[error("walls: the state has {saved} walls, the scene {scene}")]
+    Walls {
+        /// Walls in the state.
+        saved: usize,
+        /// Walls in the simulation.
+        scene: usize,
+    },
+}
+
+impl<const D: usize, L: PairLaw> Sim<D, L> {
+    /// The dynamic state, for a checkpoint. Call between steps.
+    ///
+    /// ```
+    /// use tessera_core::{KindRegistry, Vector};
+    /// use tessera_sim::{ParticleSpec, SimBuilder};
+    /// let build = || {
+    ///     let c = KindRegistry::paper().id("C").unwrap();
+    ///     let mut b = SimBuilder::<2>::new().threads(1);
+    ///     b.add_particle(ParticleSpec::new(c, Vector::<2>::zeros()));
+    ///     b.add_particle(ParticleSpec::new(c, Vector::<2>::new(0.6e-6, 0.0)));
+    ///     b.build().unwrap()
+    /// };
+    /// let mut a = build();
+    /// a.run_steps(10).unwrap();
+    /// let saved = a.save_state();
+    /// a.run_steps(10).unwrap();
+    /// let mut resumed = build();
+    /// resumed.restore_state(&saved).unwrap();
+    /// resumed.run_steps(10).unwrap();
+    /// assert_eq!(a.positions(), resumed.positions());
+    /// ```
+    pub fn save_state(&self) -> SimState<D> {
+        let world = self.world();
+        let packed = world.resource::<Packed<D>>();
+        let hood = world.resource::<Neighbourhood<D>>();
+        let clock = world.resource::<Clock>();
+        let (listed_x, listed_r) = hood.tracker.recorded();
+        let particles = (0..packed.len())
+            .map(|s| SavedParticle {
+                id: packed.id[s],
+                kind: packed.kind[s],
+                cell: (packed.cell[s] != CellId::NONE_PACKED).then_some(packed.cell[s]),
+                radius: packed.radius[s],
+                position: packed.position[s],
+                velocity: packed.velocity[s],
+                listed_position: listed_x.get(s).copied().unwrap_or(packed.position[s]),
+                listed_radius: listed_r.get(s).copied().unwrap_or(packed.radius[s]),
+            })
+            .collect();
+        SimState {
+            step: clock.step,
+            time: clock.time,
+            dt: world.resource::<Settings>().dt,
+            first_step: packed.first_step,
+            rebuilds: hood.rebuilds,
+            walls: world.resource::<WallSet<D>>().walls.clone(),
+            particles,
+        }
+    }
+
+    /// Replaces the dynamic state with a saved one; the next step continues the
+    /// saved run exactly. The simulation must come from the same scene.
+    pub fn restore_state(&mut self, state: &SimState<D>) -> Result<(), RestoreError> {
+        let kinds = self.world().resource::<Model<L>>().kinds.len();
+        if let Some((index, p)) = state.particles.iter().enumerate().find(|(_, p)| p.kind as usize >= kinds) {
+            return Err(RestoreError::UnknownKind { index, kind: p.kind, kinds });
+        }
+        let scene_walls = self.world().resource::<WallSet<D>>().walls.len();
+        if scene_walls != state.walls.len() {
+            return Err(RestoreError::Walls { saved: state.walls.len(), scene: scene_walls });
+        }
+        let track_contact = self.world().resource::<Settings>().track_contact;
+        let world = self.world_mut();
+        let old: Vec<Entity> = world.query_filtered::<Entity, bevy_ecs::query::With<Particle>>().iter(world).collect();
+        for e in old {
+            world.despawn(e);
+        }
+        let mut packed = Packed::<D> { first_step: state.first_step, ..Default::default() };
+        for (slot, p) in state.particles.iter().enumerate() {
+            let mut e = world.spawn((
+                Particle(ParticleId(p.id)),
+                Kind(KindId(p.kind)),
+                Position(p.position),
+                tessera_core::Velocity(p.velocity),
+                Radius(p.radius),
+                Force(Vector::<D>::zeros()),
+                PackSlot(slot as u32),
+            ));
+            if let Some(cell) = p.cell {
+                e.insert(CellMember(CellId(cell)));
+            }
+            if track_contact {
+                e.insert(ContactForce(0.0));
+            }
+            packed.entity.push(e.id());
+            packed.id.push(p.id);
+            packed.kind.push(p.kind);
+            packed.cell.push(p.cell.unwrap_or(CellId::NONE_PACKED));
+            packed.radius.push(p.listed_radius);
+            packed.position.push(p.listed_position);
+            packed.velocity.push(p.velocity);
+        }
+        world.resource_scope(|world, mut hood: bevy_ecs::world::Mut<Neighbourhood<D>>| {
+            build_list(&packed, &mut hood, world.resource::<Model<L>>(), world.resource::<Settings>());
+            hood.rebuilds = state.rebuilds;
+        });
+        for (slot, p) in state.particles.iter().enumerate() {
+            packed.radius[slot] = p.radius;
+            packed.position[slot] = p.position;
+        }
+        world.insert_resource(packed);
+        world.insert_resource(Clock { step: state.step, time: state.time });
+        world.resource_mut::<Settings>().dt = state.dt;
+        let mut walls = world.resource_mut::<WallSet<D>>();
+        walls.walls = state.walls.clone();
+        walls.reactions.clear();
+        Ok(())
+    }
+}
