@@ -1,0 +1,742 @@
+//! From a scene to a simulation: geometry to SI ([`resolve`]), then every field
+//! checked and turned into a [`SimBuilder`], the protocol and the outputs
+//! ([`prepare`]). Every error names the scene field it comes from.
+
+use rand::RngExt;
+use tessera_core::{CellId, KindId, KindParams, KindRegistry, Real, Vector, rng};
+use tessera_integrate::{Guard, Integrator};
+use tessera_mechanics::{AttractionUnits, InteractionSpec, PairSpec, PaperLaw, PaperOverride, RelationSelector, Wall};
+use tessera_sim::{BuildError, ParticleSpec, SimBuilder, TimeStep, TimeStepPolicy};
+
+use crate::{
+    AttractionUnitsName, Builder, ColourBy, Every, IntegratorName, InteractionBase, KindBase, KindEntry, LengthUnit,
+    Outputs, RelationName, Scene, SceneError, material,
+};
+
+/// Random-stream purpose of the lattice jitter (keyed by builder index).
+const LATTICE_JITTER: u64 = 0x6c61_7474_6963_6501;
+/// Random-stream purpose of random-box placement (keyed by builder index).
+const RANDOM_BOX: u64 = 0x7261_6e64_626f_7801;
+
+/// Most particles a scene may create (about 10 GB of state at 1e8).
+pub const MAX_PARTICLES: u64 = 50_000_000;
+
+/// The scene with its geometry converted to metres (`length_unit` becomes `m`)
+/// and `seed` replaced when one is given: the form written to
+/// `scene.resolved.json`, which reproduces the run on its own.
+pub fn resolve(mut scene: Scene, seed: Option<u64>) -> Scene {
+    if let Some(seed) = seed {
+        scene.seed = seed;
+    }
+    let s = scene.length_unit.metres();
+    scene.length_unit = LengthUnit::Metre;
+    if s == 1.0 {
+        return scene;
+    }
+    let scale = |v: &mut Vec<f64>| v.iter_mut().for_each(|c| *c *= s);
+    for p in &mut scene.particles {
+        scale(&mut p.position);
+        p.velocity.iter_mut().for_each(scale);
+        p.radius = p.radius.map(|r| r * s);
+    }
+    for b in &mut scene.builders {
+        match b {
+            Builder::Lattice(l) => {
+                scale(&mut l.origin);
+                l.spacing *= s;
+                l.radius = l.radius.map(|r| r * s);
+            }
+            Builder::RandomBox(r) => {
+                scale(&mut r.min);
+                scale(&mut r.max);
+                r.min_distance = r.min_distance.map(|d| d * s);
+                r.radius = r.radius.map(|x| x * s);
+            }
+        }
+    }
+    for w in &mut scene.walls {
+        scale(&mut w.point);
+        w.velocity.iter_mut().for_each(scale);
+    }
+    for phase in &mut scene.protocol {
+        phase.walls.values_mut().for_each(scale);
+        if let Some(c) = &mut phase.stop.compression {
+            c.reference_length = c.reference_length.map(|l| l * s);
+        }
+    }
+    scene
+}
+
+/// When a phase ends.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhaseStop {
+    /// Duration, s.
+    pub time: Option<Real>,
+    /// Steps.
+    pub steps: Option<u64>,
+    /// Compression: (wall index, reference length in m, strain).
+    pub compression: Option<CompressionStop>,
+}
+
+/// A compression stop condition, resolved to wall indices.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CompressionStop {
+    /// The moving wall.
+    pub wall: usize,
+    /// Reference length, m.
+    pub reference_length: Real,
+    /// Strain that ends the phase.
+    pub strain: Real,
+}
+
+/// One phase, resolved.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PreparedPhase<const D: usize> {
+    /// Name.
+    pub name: String,
+    /// Stop conditions.
+    pub stop: PhaseStop,
+    /// New wall velocities at the start of the phase, m/s.
+    pub wall_velocities: Vec<(usize, Vector<D>)>,
+}
+
+/// How often an output is written, resolved.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Interval {
+    /// Every n steps.
+    Steps(u64),
+    /// Every t seconds of simulated time.
+    Time(Real),
+}
+
+impl Interval {
+    /// Whether the step just taken, from `before` to `after` (s), crosses an
+    /// output time.
+    pub fn due(&self, step: u64, before: Real, after: Real) -> bool {
+        match *self {
+            Self::Steps(n) => step.is_multiple_of(n),
+            Self::Time(t) => (after / t).floor() > (before / t).floor(),
+        }
+    }
+}
+
+/// A scene ready to build in dimension `D`: the simulation builder (to which a
+/// program may still add plugins) and the run plan.
+pub struct Prepared<const D: usize> {
+    /// The simulation builder, with kinds, interactions, particles and walls.
+    pub builder: SimBuilder<D>,
+    /// Phases and outputs.
+    pub plan: Plan<D>,
+    /// Pairs of the base matrix before the scene's own (to name engine errors).
+    pair_base: usize,
+}
+
+impl<const D: usize> Prepared<D> {
+    /// Builds the simulation; engine-side checks (the time step against the
+    /// critical step, the mixing of every pair) report the scene field at fault.
+    pub fn build(self) -> Result<(tessera_sim::Sim<D, PaperLaw>, Plan<D>), SceneError> {
+        let sim = self.builder.build().map_err(|e| engine_error(e, self.pair_base))?;
+        Ok((sim, self.plan))
+    }
+}
+
+/// What a run does beyond stepping: its phases and outputs.
+#[derive(Clone, Debug)]
+pub struct Plan<const D: usize> {
+    /// The kinds.
+    pub kinds: KindRegistry,
+    /// The phases.
+    pub phases: Vec<PreparedPhase<D>>,
+    /// Frame interval (None: no frames).
+    pub frames: Option<Interval>,
+    /// Metrics interval.
+    pub metrics: Interval,
+    /// Image interval (None: final image only).
+    pub images: Option<Interval>,
+    /// Checkpoint interval (None: at the end and on interrupt only).
+    pub checkpoint: Option<Interval>,
+    /// Image colouring.
+    pub colour_by: ColourBy,
+    /// Image width, pixels.
+    pub width_px: u32,
+    /// Wall names, by index.
+    pub wall_names: Vec<String>,
+    /// Particles created.
+    pub particle_count: usize,
+}
+
+fn err(path: impl Into<String>, value: impl std::fmt::Display, rule: impl Into<String>) -> SceneError {
+    SceneError::new(path, value, rule)
+}
+
+fn list(v: &[f64]) -> String {
+    serde_json::to_string(v).unwrap_or_default()
+}
+
+/// Reads a vector of exactly `D` finite components.
+fn vector<const D: usize>(path: &str, v: &[f64]) -> Result<Vector<D>, SceneError> {
+    if v.len() != D {
+        return Err(err(path, list(v), format!("expected {D} components in a {D}D scene")));
+    }
+    if !v.iter().all(|c| c.is_finite()) {
+        return Err(err(path, list(v), "must be finite"));
+    }
+    Ok(Vector::<D>::from_fn(|i, _| v[i]))
+}
+
+fn positive(path: &str, v: f64) -> Result<f64, SceneError> {
+    if v.is_finite() && v > 0.0 { Ok(v) } else { Err(err(path, v, "must be finite and > 0")) }
+}
+
+fn interval(path: &str, every: &Every) -> Result<Interval, SceneError> {
+    match (every.steps, every.time) {
+        (Some(0), None) => Err(err(format!("{path}.steps"), 0, "must be >= 1")),
+        (Some(n), None) => Ok(Interval::Steps(n)),
+        (None, Some(t)) => Ok(Interval::Time(positive(&format!("{path}.time"), t)?)),
+        _ => Err(SceneError::message(path, "give exactly one of `steps` and `time`")),
+    }
+}
+
+/// Applies an entry's fields to `k`.
+fn apply_entry(k: &mut KindParams, e: &KindEntry) {
+    let set = |field: &mut Real, v: Option<Real>| {
+        if let Some(v) = v {
+            *field = v;
+        }
+    };
+    set(&mut k.radius, e.radius);
+    set(&mut k.attraction_force, e.attraction_force);
+    set(&mut k.influence_radius, e.influence_radius);
+    set(&mut k.attraction_stiffness, e.attraction_stiffness);
+    set(&mut k.youngs_modulus, e.youngs_modulus);
+    if e.rigid == Some(true) {
+        k.youngs_modulus = Real::INFINITY;
+    }
+    set(&mut k.poisson_ratio, e.poisson_ratio);
+    set(&mut k.drag, e.drag);
+    set(&mut k.medium_drag, e.medium_drag);
+    set(&mut k.mass, e.mass);
+    if let Some(f) = e.fixed {
+        k.fixed = f;
+    }
+    if let Some(c) = e.colour {
+        k.colour = c;
+    }
+}
+
+/// The kinds of a scene: base, then materials, then `set`.
+pub fn kinds(scene: &Scene) -> Result<KindRegistry, SceneError> {
+    let section = &scene.kinds;
+    let mut kinds = match section.base {
+        KindBase::Paper => KindRegistry::paper(),
+        KindBase::None => KindRegistry::empty(),
+    };
+    for (i, name) in section.materials.iter().enumerate() {
+        let path = format!("kinds.materials[{i}]");
+        let m = material(name)
+            .ok_or_else(|| err(&path, format!("{name:?}"), "names no parameter set (see docs/scene-format.md)"))?;
+        for (kind, entry) in &m.edits {
+            let id = kinds.id(kind).ok_or_else(|| {
+                err(&path, format!("{name:?}"), format!("sets kind {kind}, which the scene does not have"))
+            })?;
+            let mut k = kinds.get(id).clone();
+            apply_entry(&mut k, entry);
+            kinds.update(id, k).map_err(|e| err(&path, e.value, e.rule))?;
+        }
+    }
+    for (name, entry) in &section.set {
+        let path = format!("kinds.set.{name}");
+        if entry.rigid == Some(true) && entry.youngs_modulus.is_some() {
+            return Err(SceneError::message(path, "give `rigid` or `youngs_modulus`, not both"));
+        }
+        match (kinds.id(name), &entry.like) {
+            (Some(_), Some(like)) => {
+                return Err(err(
+                    format!("{path}.like"),
+                    format!("{like:?}"),
+                    format!("kind {name} exists already; `like` is for new kinds"),
+                ));
+            }
+            (Some(id), None) => {
+                let mut k = kinds.get(id).clone();
+                apply_entry(&mut k, entry);
+                k.validate(&path)?;
+                kinds.update(id, k)?;
+            }
+            (None, None) => {
+                return Err(SceneError::message(
+                    format!("{path}.like"),
+                    format!("kind {name} is new: name an existing kind to start from"),
+                ));
+            }
+            (None, Some(like)) => {
+                let base =
+                    kinds.id(like).ok_or_else(|| err(format!("{path}.like"), format!("{like:?}"), "names no kind"))?;
+                let mut k = kinds.get(base).clone();
+                k.name = name.clone();
+                apply_entry(&mut k, entry);
+                k.validate(&path)?;
+                kinds.register(k).map_err(|e| err(path.clone(), e.value, e.rule))?;
+            }
+        }
+    }
+    for (_, k) in kinds.iter() {
+        k.validate(&format!("kinds.{}", k.name))?;
+    }
+    Ok(kinds)
+}
+
+fn kind_id(kinds: &KindRegistry, path: &str, name: &str) -> Result<KindId, SceneError> {
+    kinds.id(name).ok_or_else(|| {
+        let known: Vec<_> = kinds.iter().map(|(_, k)| k.name.as_str()).collect();
+        err(path, format!("{name:?}"), format!("names no kind (known: {})", known.join(", ")))
+    })
+}
+
+/// The interaction matrix of a scene.
+fn interactions(scene: &Scene, kinds: &KindRegistry) -> Result<(InteractionSpec<PaperOverride>, usize), SceneError> {
+    let section = &scene.interactions;
+    let mut spec = match section.base {
+        InteractionBase::Table1 => InteractionSpec::paper(),
+        InteractionBase::None => InteractionSpec { pairs: Vec::new() },
+    };
+    for (i, [a, b]) in section.remove.iter().enumerate() {
+        let path = format!("interactions.remove[{i}]");
+        kind_id(kinds, &path, a)?;
+        kind_id(kinds, &path, b)?;
+        let before = spec.pairs.len();
+        spec.pairs.retain(|p| !((p.a == *a && p.b == *b) || (p.a == *b && p.b == *a)));
+        if spec.pairs.len() == before {
+            return Err(err(path, format!("[{a:?}, {b:?}]"), "is not a pair of the base matrix"));
+        }
+    }
+    let base_len = spec.pairs.len();
+    for (i, p) in section.pairs.iter().enumerate() {
+        let path = format!("interactions.pairs[{i}]");
+        for (w, name) in p.kinds.iter().enumerate() {
+            kind_id(kinds, &format!("{path}.kinds[{w}]"), name)?;
+        }
+        let check = |field: &str, v: Option<f64>| match v {
+            Some(v) if !(v.is_finite() && v >= 0.0) => {
+                Err(err(format!("{path}.{field}"), v, "must be finite and >= 0"))
+            }
+            _ => Ok(v),
+        };
+        spec.pairs.push(PairSpec {
+            a: p.kinds[0].clone(),
+            b: p.kinds[1].clone(),
+            relation: match p.relation {
+                RelationName::Any => RelationSelector::Any,
+                RelationName::SameCell => RelationSelector::SameCell,
+                RelationName::OtherCell => RelationSelector::OtherCell,
+            },
+            overrides: PaperOverride {
+                attraction_force: check("attraction_force", p.attraction_force)?,
+                influence_radius: check("influence_radius", p.influence_radius)?,
+                attraction_stiffness: check("attraction_stiffness", p.attraction_stiffness)?,
+                repulsion_stiffness: check("repulsion_stiffness", p.repulsion_stiffness)?,
+            },
+        });
+    }
+    Ok((spec, base_len))
+}
+
+/// Maps an engine error's field to the scene field it comes from.
+fn engine_error(e: BuildError, pair_base: usize) -> SceneError {
+    match e {
+        BuildError::Parameter(p) => {
+            let field = if let Some(rest) = p.field.strip_prefix("interactions.pairs[") {
+                let (index, tail) = rest.split_once(']').unwrap_or((rest, ""));
+                match index.parse::<usize>() {
+                    Ok(k) if k >= pair_base => format!("interactions.pairs[{}]{tail}", k - pair_base),
+                    _ => "interactions.base".to_string(),
+                }
+            } else if p.field.starts_with("time_step") || p.field == "skin" {
+                format!("numerics.{}", p.field)
+            } else if let Some(rest) = p.field.strip_prefix("kinds.") {
+                format!("kinds.set.{rest}")
+            } else {
+                p.field
+            };
+            SceneError { path: field, value: p.value, rule: p.rule }
+        }
+        BuildError::AboveCritical { dt, critical, source_text } => err(
+            "numerics.time_step.dt",
+            format!("{dt:e}"),
+            format!("must not exceed the critical step {critical:.4e} s (set by {source_text})"),
+        ),
+        BuildError::Unconstrained => SceneError::message(
+            "numerics.time_step",
+            "nothing constrains an automatic step (no interacting particles); give numerics.time_step.dt",
+        ),
+    }
+}
+
+/// Checks a resolved scene and turns it into a simulation builder, phases and
+/// outputs for dimension `D` (which must equal `scene.dimension`).
+pub fn prepare<const D: usize>(scene: &Scene) -> Result<Prepared<D>, SceneError> {
+    if usize::from(scene.dimension) != D {
+        return Err(err("dimension", scene.dimension, format!("this builder makes {D}D scenes")));
+    }
+    let kinds = kinds(scene)?;
+    let (spec, pair_base) = interactions(scene, &kinds)?;
+    let numerics = &scene.numerics;
+    let integrator = match numerics.integrator {
+        IntegratorName::PaperVerlet => Integrator::PaperVerlet,
+        IntegratorName::VelocityVerlet => Integrator::VelocityVerlet,
+        IntegratorName::Overdamped => Integrator::Overdamped,
+    };
+    let ts = &numerics.time_step;
+    let step = match ts.dt {
+        Some(dt) => TimeStep::Fixed { dt: positive("numerics.time_step.dt", dt)? },
+        None if ts.safety > 0.0 && ts.safety <= 1.0 => TimeStep::Auto { safety: ts.safety },
+        None => return Err(err("numerics.time_step.safety", ts.safety, "must lie in (0, 1]")),
+    };
+    positive("numerics.time_step.overlap_cap", ts.overlap_cap)?;
+    positive("numerics.max_step_fraction", numerics.max_step_fraction)?;
+    let law = PaperLaw {
+        attraction_units: match scene.law.attraction_units {
+            AttractionUnitsName::SiLiteral => AttractionUnits::SiLiteral,
+            AttractionUnitsName::SiWithoutRadius => AttractionUnits::SiWithoutRadius,
+            AttractionUnitsName::MicrometreLengths => AttractionUnits::MicrometreLengths,
+        },
+    };
+    let mut builder = SimBuilder::<D>::with_law(law, spec)
+        .kinds(kinds.clone())
+        .integrator(integrator)
+        .time_step(TimeStepPolicy {
+            step,
+            overlap_cap: ts.overlap_cap,
+            recheck: ts.recheck,
+            allow_above_critical: false,
+        })
+        .guard(Guard { max_step_fraction: numerics.max_step_fraction })
+        .track_contact_force(true);
+    if let Some(skin) = numerics.skin {
+        if !(skin.is_finite() && skin >= 0.0) {
+            return Err(err("numerics.skin", skin, "must be finite and >= 0"));
+        }
+        builder = builder.skin(skin);
+    }
+
+    let particles = particles::<D>(scene, &kinds)?;
+    let particle_count = particles.len();
+    for p in particles {
+        builder.add_particle(p);
+    }
+
+    let mut wall_names: Vec<String> = Vec::new();
+    for (i, w) in scene.walls.iter().enumerate() {
+        let path = format!("walls[{i}]");
+        if w.name.is_empty() {
+            return Err(err(format!("{path}.name"), "\"\"", "must not be empty"));
+        }
+        if wall_names.contains(&w.name) {
+            return Err(err(format!("{path}.name"), format!("{:?}", w.name), "is used by another wall"));
+        }
+        let kind = kind_id(&kinds, &format!("{path}.kind"), &w.kind)?;
+        let normal = vector::<D>(&format!("{path}.normal"), &w.normal)?;
+        if !(normal.norm() > 0.0) {
+            return Err(err(format!("{path}.normal"), list(&w.normal), "must not be zero"));
+        }
+        let point = vector::<D>(&format!("{path}.point"), &w.point)?;
+        let velocity = match &w.velocity {
+            Some(v) => vector::<D>(&format!("{path}.velocity"), v)?,
+            None => Vector::zeros(),
+        };
+        builder.add_wall(Wall {
+            name: w.name.clone(),
+            kind,
+            normal: normal.normalize(),
+            origin: point,
+            velocity,
+            drag: w.drag,
+        });
+        wall_names.push(w.name.clone());
+    }
+
+    let phases = phases::<D>(scene, &wall_names)?;
+    let outputs = &scene.outputs;
+    let (frames, metrics, images, checkpoint) = outputs_intervals(outputs)?;
+    if outputs.images.width_px < 16 || outputs.images.width_px > 16_384 {
+        return Err(err("outputs.images.width_px", outputs.images.width_px, "must lie in [16, 16384]"));
+    }
+    let plan = Plan {
+        kinds,
+        phases,
+        frames,
+        metrics,
+        images,
+        checkpoint,
+        colour_by: outputs.images.colour_by,
+        width_px: outputs.images.width_px,
+        wall_names,
+        particle_count,
+    };
+    Ok(Prepared { builder, plan, pair_base })
+}
+
+type Intervals = (Option<Interval>, Interval, Option<Interval>, Option<Interval>);
+
+fn outputs_intervals(o: &Outputs) -> Result<Intervals, SceneError> {
+    Ok((
+        o.frames.as_ref().map(|e| interval("outputs.frames", e)).transpose()?,
+        interval("outputs.metrics", &o.metrics)?,
+        o.images.every.as_ref().map(|e| interval("outputs.images.every", e)).transpose()?,
+        o.checkpoint.as_ref().map(|e| interval("outputs.checkpoint", e)).transpose()?,
+    ))
+}
+
+fn phases<const D: usize>(scene: &Scene, walls: &[String]) -> Result<Vec<PreparedPhase<D>>, SceneError> {
+    if scene.protocol.is_empty() {
+        return Err(SceneError::message("protocol", "needs at least one phase"));
+    }
+    let wall_index = |path: &str, name: &str| {
+        walls.iter().position(|w| w == name).ok_or_else(|| {
+            err(
+                path,
+                format!("{name:?}"),
+                format!("names no wall (walls: {})", if walls.is_empty() { "none".into() } else { walls.join(", ") }),
+            )
+        })
+    };
+    let wall_geometry: Vec<(Vector<D>, Vector<D>, Vector<D>)> = scene
+        .walls
+        .iter()
+        .map(|w| {
+            let v = |x: &[f64]| Vector::<D>::from_fn(|i, _| x.get(i).copied().unwrap_or(0.0));
+            let n = v(&w.normal);
+            (n / n.norm(), v(&w.point), w.velocity.as_deref().map(v).unwrap_or_else(Vector::zeros))
+        })
+        .collect();
+    let mut velocity: Vec<Vector<D>> = wall_geometry.iter().map(|g| g.2).collect();
+    let mut out = Vec::new();
+    for (i, phase) in scene.protocol.iter().enumerate() {
+        let path = format!("protocol[{i}]");
+        let mut wall_velocities = Vec::new();
+        for (name, v) in &phase.walls {
+            let w = wall_index(&format!("{path}.walls"), name)?;
+            let v = vector::<D>(&format!("{path}.walls.{name}"), v)?;
+            velocity[w] = v;
+            wall_velocities.push((w, v));
+        }
+        let stop = &phase.stop;
+        if stop.time.is_none() && stop.steps.is_none() && stop.compression.is_none() {
+            return Err(SceneError::message(
+                format!("{path}.stop"),
+                "give at least one of `time`, `steps` and `compression`",
+            ));
+        }
+        let time = stop.time.map(|t| positive(&format!("{path}.stop.time"), t)).transpose()?;
+        if stop.steps == Some(0) {
+            return Err(err(format!("{path}.stop.steps"), 0, "must be >= 1"));
+        }
+        let compression = match &stop.compression {
+            None => None,
+            Some(c) => {
+                let cpath = format!("{path}.stop.compression");
+                let wall = wall_index(&format!("{cpath}.wall"), &c.wall)?;
+                if !(c.strain > 0.0 && c.strain < 1.0) {
+                    return Err(err(format!("{cpath}.strain"), c.strain, "must lie in (0, 1)"));
+                }
+                let (normal, point, _) = wall_geometry[wall];
+                let reference_length = match (&c.opposite, c.reference_length) {
+                    (Some(o), None) => {
+                        let other = wall_index(&format!("{cpath}.opposite"), o)?;
+                        if other == wall {
+                            return Err(err(format!("{cpath}.opposite"), format!("{o:?}"), "must differ from `wall`"));
+                        }
+                        let gap = (wall_geometry[other].1 - point).dot(&normal);
+                        positive(&format!("{cpath}.opposite"), gap).map_err(|_| {
+                            err(
+                                format!("{cpath}.opposite"),
+                                format!("{gap:e} m"),
+                                "must lie in front of the moving wall (positive gap along its normal)",
+                            )
+                        })?
+                    }
+                    (None, Some(l)) => positive(&format!("{cpath}.reference_length"), l)?,
+                    _ => {
+                        return Err(SceneError::message(cpath, "give exactly one of `opposite` and `reference_length`"));
+                    }
+                };
+                if !(velocity[wall].dot(&normal) > 0.0) && time.is_none() && stop.steps.is_none() {
+                    return Err(err(
+                        format!("{cpath}.wall"),
+                        format!("{:?}", c.wall),
+                        "does not move along its normal in this phase, so the strain is never reached; give it a velocity or add `time` or `steps`",
+                    ));
+                }
+                Some(CompressionStop { wall, reference_length, strain: c.strain })
+            }
+        };
+        out.push(PreparedPhase {
+            name: phase.name.clone(),
+            stop: PhaseStop { time, steps: stop.steps, compression },
+            wall_velocities,
+        });
+    }
+    Ok(out)
+}
+
+/// The particles of a scene: explicit ones, then each builder's, in order.
+fn particles<const D: usize>(scene: &Scene, kinds: &KindRegistry) -> Result<Vec<ParticleSpec<D>>, SceneError> {
+    let mut out = Vec::new();
+    let radius = |path: String, r: Option<f64>| r.map(|r| positive(&path, r)).transpose();
+    for (i, p) in scene.particles.iter().enumerate() {
+        let path = format!("particles[{i}]");
+        let kind = kind_id(kinds, &format!("{path}.kind"), &p.kind)?;
+        let mut spec = ParticleSpec::new(kind, vector::<D>(&format!("{path}.position"), &p.position)?);
+        if let Some(v) = &p.velocity {
+            spec = spec.with_velocity(vector::<D>(&format!("{path}.velocity"), v)?);
+        }
+        if let Some(r) = radius(format!("{path}.radius"), p.radius)? {
+            spec = spec.with_radius(r);
+        }
+        if let Some(c) = p.cell {
+            spec = spec.in_cell(CellId(c));
+        }
+        out.push(spec);
+    }
+    for (b, builder) in scene.builders.iter().enumerate() {
+        match builder {
+            Builder::Lattice(l) => {
+                let path = format!("builders[{b}].lattice");
+                let kind = kind_id(kinds, &format!("{path}.kind"), &l.kind)?;
+                let origin = vector::<D>(&format!("{path}.origin"), &l.origin)?;
+                let spacing = positive(&format!("{path}.spacing"), l.spacing)?;
+                if l.count.len() != D {
+                    return Err(err(
+                        format!("{path}.count"),
+                        format!("{:?}", l.count),
+                        format!("expected {D} components in a {D}D scene"),
+                    ));
+                }
+                let total: u64 = l.count.iter().map(|&c| u64::from(c)).product();
+                if total == 0 || total > MAX_PARTICLES {
+                    return Err(err(
+                        format!("{path}.count"),
+                        format!("{:?}", l.count),
+                        format!("must make between 1 and {MAX_PARTICLES} particles"),
+                    ));
+                }
+                if !(l.jitter >= 0.0 && l.jitter < 1.0) {
+                    return Err(err(format!("{path}.jitter"), l.jitter, "must lie in [0, 1)"));
+                }
+                let r = radius(format!("{path}.radius"), l.radius)?;
+                let mut rng = rng::stream(scene.seed, b as u64, 0, LATTICE_JITTER);
+                for n in 0..total {
+                    let mut rest = n;
+                    let x = Vector::<D>::from_fn(|d, _| {
+                        let c = u64::from(l.count[d]);
+                        let index = rest % c;
+                        rest /= c;
+                        let jitter = if l.jitter > 0.0 { (rng.random::<f64>() - 0.5) * l.jitter } else { 0.0 };
+                        origin[d] + spacing * (index as f64 + jitter)
+                    });
+                    out.push(with_options(ParticleSpec::new(kind, x), r, l.cell));
+                }
+            }
+            Builder::RandomBox(rb) => {
+                let path = format!("builders[{b}].random_box");
+                let kind = kind_id(kinds, &format!("{path}.kind"), &rb.kind)?;
+                let min = vector::<D>(&format!("{path}.min"), &rb.min)?;
+                let max = vector::<D>(&format!("{path}.max"), &rb.max)?;
+                if (0..D).any(|d| !(max[d] > min[d])) {
+                    return Err(err(format!("{path}.max"), list(&rb.max), "must exceed `min` on every axis"));
+                }
+                if rb.count == 0 || u64::from(rb.count) > MAX_PARTICLES {
+                    return Err(err(format!("{path}.count"), rb.count, format!("must lie in [1, {MAX_PARTICLES}]")));
+                }
+                let r = radius(format!("{path}.radius"), rb.radius)?;
+                let r_kind = r.unwrap_or(kinds.get(kind).radius);
+                let d_min = match rb.min_distance {
+                    Some(d) if !(d.is_finite() && d >= 0.0) => {
+                        return Err(err(format!("{path}.min_distance"), d, "must be finite and >= 0"));
+                    }
+                    Some(d) => d,
+                    None => 1.6 * r_kind,
+                };
+                let placed = random_box::<D>(scene.seed, b as u64, min, max, rb.count as usize, d_min).map_err(|placed| {
+                    err(
+                        format!("{path}.count"),
+                        rb.count,
+                        format!("only {placed} particles fit {d_min:e} m apart in the box after many attempts; lower `count` or `min_distance`, or enlarge the box"),
+                    )
+                })?;
+                out.extend(placed.into_iter().map(|x| with_options(ParticleSpec::new(kind, x), r, rb.cell)));
+            }
+        }
+        if out.len() as u64 > MAX_PARTICLES {
+            return Err(err(
+                format!("builders[{b}]"),
+                out.len(),
+                format!("the scene may create at most {MAX_PARTICLES} particles"),
+            ));
+        }
+    }
+    Ok(out)
+}
+
+fn with_options<const D: usize>(mut p: ParticleSpec<D>, radius: Option<Real>, cell: Option<u64>) -> ParticleSpec<D> {
+    if let Some(r) = radius {
+        p = p.with_radius(r);
+    }
+    if let Some(c) = cell {
+        p = p.in_cell(CellId(c));
+    }
+    p
+}
+
+/// Random sequential placement with a minimum distance, on a hash grid; `Err`
+/// with the count placed when 10 000 consecutive draws fail.
+fn random_box<const D: usize>(
+    seed: u64,
+    stream: u64,
+    min: Vector<D>,
+    max: Vector<D>,
+    count: usize,
+    d_min: Real,
+) -> Result<Vec<Vector<D>>, usize> {
+    use std::collections::HashMap;
+    let mut rng = rng::stream(seed, stream, 0, RANDOM_BOX);
+    let cell = d_min.max(Real::MIN_POSITIVE);
+    let key = |x: &Vector<D>| -> [i64; 3] {
+        let mut k = [0i64; 3];
+        for d in 0..D {
+            k[d] = ((x[d] - min[d]) / cell).floor() as i64;
+        }
+        k
+    };
+    let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+    let mut out: Vec<Vector<D>> = Vec::with_capacity(count);
+    let mut failures = 0u32;
+    while out.len() < count {
+        let x = Vector::<D>::from_fn(|d, _| min[d] + (max[d] - min[d]) * rng.random::<f64>());
+        let k = key(&x);
+        let mut free = true;
+        'search: for dx in -1..=1i64 {
+            for dy in -1..=1i64 {
+                for dz in if D == 3 { -1..=1i64 } else { 0..=0 } {
+                    if let Some(list) = grid.get(&[k[0] + dx, k[1] + dy, k[2] + dz])
+                        && list.iter().any(|&j| (out[j] - x).norm() < d_min)
+                    {
+                        free = false;
+                        break 'search;
+                    }
+                }
+            }
+        }
+        if free {
+            grid.entry(k).or_default().push(out.len());
+            out.push(x);
+            failures = 0;
+        } else {
+            failures += 1;
+            if failures > 10_000 {
+                return Err(out.len());
+            }
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,41 @@
+//! # tessera_scene
+//!
+//! Scene files: the JSON format ([`Scene`], version 1), its JSON Schema
+//! ([`schema`]), named parameter sets from the paper ([`materials`]), `--set`
+//! overrides ([`apply_set`]), and the path from a file to a simulation
+//! ([`load_scene`], [`resolve`], [`prepare`]). Every error is a [`SceneError`]
+//! naming the field path, the value and the rule.
+//!
+//! ```
+//! let text = r#"{
+//!   "version": 1, "dimension": 2, "length_unit": "um",
+//!   "particles": [
+//!     {"kind": "C", "position": [0, 0]},
+//!     {"kind": "C", "position": [0.45, 0]}
+//!   ],
+//!   "protocol": [{"name": "relax", "stop": {"steps": 20}}]
+//! }"#;
+//! let scene = tessera_scene::resolve(tessera_scene::load_scene(text, &[]).unwrap(), None);
+//! let (mut sim, plan) = tessera_scene::prepare::<2>(&scene).unwrap().build().unwrap();
+//! assert_eq!(plan.particle_count, 2);
+//! sim.run_steps(20).unwrap();
+//! ```
+
+mod build;
+mod error;
+mod format;
+mod load;
+mod presets;
+
+pub use build::{
+    CompressionStop, Interval, MAX_PARTICLES, PhaseStop, Plan, Prepared, PreparedPhase, kinds, prepare, resolve,
+};
+pub use error::SceneError;
+pub use format::*;
+pub use load::{apply_set, load_scene, scene_from_value};
+pub use presets::{Material, material, materials};
+
+/// The JSON Schema of the scene format, for editors and `tessera schema`.
+pub fn schema() -> serde_json::Value {
+    serde_json::to_value(schemars::schema_for!(Scene)).unwrap_or_default()
+}
