@@ -557,7 +557,10 @@ fn phases<const D: usize>(scene: &Scene, walls: &[String]) -> Result<Vec<Prepare
                     }
                     (None, Some(l)) => positive(&format!("{cpath}.reference_length"), l)?,
                     _ => {
-                        return Err(SceneError::message(cpath, "give exactly one of `opposite` and `reference_length`"));
+                        return Err(SceneError::message(
+                            cpath,
+                            "give exactly one of `opposite` and `reference_length`",
+                        ));
                     }
                 };
                 if !(velocity[wall].dot(&normal) > 0.0) && time.is_none() && stop.steps.is_none() {

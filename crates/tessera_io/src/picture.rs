@@ -1,0 +1,241 @@
+//! Pictures of a tissue: particles drawn to scale as anti-aliased discs, walls
+//! as lines, and a scale bar. A 3D state is drawn as two panels: the slice
+//! through the mid-plane z = z_mid (each sphere cut to its circle) and the
+//! projection along z (nearest particles on top).
+
+use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Rect, Stroke, Transform};
+
+/// One particle to draw.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Disc {
+    /// Centre, m (z ignored in 2D).
+    pub centre: [f64; 3],
+    /// Radius, m.
+    pub radius: f64,
+    /// Fill colour, sRGB.
+    pub colour: [u8; 3],
+}
+
+/// A wall to draw: a point of its plane and its normal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallMark {
+    /// A point of the plane, m.
+    pub point: [f64; 3],
+    /// Unit normal.
+    pub normal: [f64; 3],
+}
+
+/// What a picture shows.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PictureInput {
+    /// 2 or 3.
+    pub dimension: usize,
+    /// The particles.
+    pub discs: Vec<Disc>,
+    /// The walls.
+    pub walls: Vec<WallMark>,
+}
+
+/// A colour on a sequential map for `t` in [0, 1], darker for larger values
+/// (as the contact-force shading of the paper's Fig 3).
+pub fn sequential_colour(t: f64) -> [u8; 3] {
+    let c = colorous::INFERNO.eval_continuous((1.0 - t.clamp(0.0, 1.0)) * 0.9 + 0.05);
+    [c.r, c.g, c.b]
+}
+
+/// A distinct colour for a category (e.g. a cell id).
+pub fn category_colour(index: u64) -> [u8; 3] {
+    let c = colorous::TABLEAU10[(index % 10) as usize];
+    [c.r, c.g, c.b]
+}
+
+/// View of world rectangle [x0, x1] x [y0, y1] onto a panel of `w` x `h`
+/// pixels at horizontal offset `left`, y up.
+#[derive(Clone, Copy)]
+struct View {
+    x0: f64,
+    y0: f64,
+    scale: f64,
+    left: f64,
+    h: f64,
+}
+
+impl View {
+    fn px(&self, x: f64, y: f64) -> (f32, f32) {
+        (((x - self.x0) * self.scale + self.left) as f32, (self.h - (y - self.y0) * self.scale) as f32)
+    }
+}
+
+fn bounds(discs: &[Disc]) -> Option<[f64; 4]> {
+    let mut b = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+    for d in discs {
+        b[0] = b[0].min(d.centre[0] - d.radius);
+        b[1] = b[1].min(d.centre[1] - d.radius);
+        b[2] = b[2].max(d.centre[0] + d.radius);
+        b[3] = b[3].max(d.centre[1] + d.radius);
+    }
+    (b.iter().all(|v| v.is_finite())).then_some(b)
+}
+
+fn paint(rgb: [u8; 3]) -> Paint<'static> {
+    let mut p = Paint::default();
+    p.set_color(Color::from_rgba8(rgb[0], rgb[1], rgb[2], 255));
+    p.anti_alias = true;
+    p
+}
+
+fn draw_panel(pixmap: &mut Pixmap, view: View, discs: &[Disc], walls: &[WallMark], frame: [f64; 4]) {
+    let outline = paint([40, 40, 40]);
+    for d in discs {
+        let (cx, cy) = view.px(d.centre[0], d.centre[1]);
+        let r = (d.radius * view.scale) as f32;
+        if !(r > 0.0) || !cx.is_finite() || !cy.is_finite() {
+            continue;
+        }
+        if let Some(path) = PathBuilder::from_circle(cx, cy, r.max(0.5)) {
+            pixmap.fill_path(&path, &paint(d.colour), FillRule::Winding, Transform::identity(), None);
+            if r > 4.0 {
+                let stroke = Stroke { width: (r * 0.08).min(1.5), ..Stroke::default() };
+                pixmap.stroke_path(&path, &outline, &stroke, Transform::identity(), None);
+            }
+        }
+    }
+    // walls: the plane's trace, clipped to the panel's frame
+    let wall_paint = paint([90, 90, 90]);
+    for w in walls {
+        let Some(((ax, ay), (bx, by))) = trace_in_frame(w, frame) else { continue };
+        let mut pb = PathBuilder::new();
+        let (p0, p1) = (view.px(ax, ay), view.px(bx, by));
+        pb.move_to(p0.0, p0.1);
+        pb.line_to(p1.0, p1.1);
+        if let Some(path) = pb.finish() {
+            let stroke = Stroke { width: 3.0, ..Stroke::default() };
+            pixmap.stroke_path(&path, &wall_paint, &stroke, Transform::identity(), None);
+        }
+    }
+}
+
+/// The segment of a wall's trace (the line through its point, normal to its
+/// normal, in the xy-plane) inside `frame` = [x0, y0, x1, y1] (Liang-Barsky).
+type Segment = ((f64, f64), (f64, f64));
+
+fn trace_in_frame(w: &WallMark, frame: [f64; 4]) -> Option<Segment> {
+    let (nx, ny) = (w.normal[0], w.normal[1]);
+    let len = nx.hypot(ny);
+    if !(len > 1e-12) {
+        return None;
+    }
+    let (tx, ty) = (-ny / len, nx / len);
+    let (px, py) = (w.point[0], w.point[1]);
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for (d, p, min, max) in [(tx, px, frame[0], frame[2]), (ty, py, frame[1], frame[3])] {
+        if d.abs() < 1e-15 {
+            if p < min || p > max {
+                return None;
+            }
+        } else {
+            let (t0, t1) = ((min - p) / d, (max - p) / d);
+            lo = lo.max(t0.min(t1));
+            hi = hi.min(t0.max(t1));
+        }
+    }
+    (lo < hi).then_some(((px + tx * lo, py + ty * lo), (px + tx * hi, py + ty * hi)))
+}
+
+/// A round scale-bar length near a fifth of `extent` (m): 1, 2 or 5 x 10^k.
+pub fn scale_bar_length(extent: f64) -> f64 {
+    let target = extent / 5.0;
+    let p = 10f64.powf(target.log10().floor());
+    [5.0, 2.0, 1.0].into_iter().map(|m| m * p).find(|&l| l <= target).unwrap_or(p)
+}
+
+/// Renders the picture as PNG bytes, `width_px` wide.
+///
+/// ```
+/// use tessera_io::{Disc, PictureInput, render_png};
+/// let input = PictureInput {
+///     dimension: 2,
+///     discs: vec![Disc { centre: [0.0; 3], radius: 1e-6, colour: [200, 50, 50] }],
+///     walls: vec![],
+/// };
+/// let png = render_png(&input, 200).unwrap();
+/// assert_eq!(&png[1..4], b"PNG");
+/// ```
+pub fn render_png(input: &PictureInput, width_px: u32) -> Result<Vec<u8>, String> {
+    let panels = if input.dimension == 3 { 2 } else { 1 };
+    let b = bounds(&input.discs).unwrap_or([-1e-6, -1e-6, 1e-6, 1e-6]);
+    let pad = 0.05 * (b[2] - b[0]).max(b[3] - b[1]).max(1e-9);
+    let frame = [b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad];
+    let panel_w = f64::from(width_px) / panels as f64;
+    let scale = panel_w / (frame[2] - frame[0]);
+    let h = ((frame[3] - frame[1]) * scale).clamp(16.0, 16_384.0);
+    let mut pixmap = Pixmap::new(width_px, h.ceil() as u32).ok_or("picture size out of range")?;
+    pixmap.fill(Color::WHITE);
+    let view = |k: usize| View { x0: frame[0], y0: frame[1], scale, left: k as f64 * panel_w, h };
+    if panels == 1 {
+        draw_panel(&mut pixmap, view(0), &input.discs, &input.walls, frame);
+    } else {
+        let (zmin, zmax) = input
+            .discs
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| (lo.min(d.centre[2]), hi.max(d.centre[2])));
+        let z_mid = 0.5 * (zmin + zmax);
+        let slice: Vec<Disc> = input
+            .discs
+            .iter()
+            .filter_map(|d| {
+                let dz = d.centre[2] - z_mid;
+                (dz.abs() < d.radius).then(|| Disc { radius: (d.radius * d.radius - dz * dz).sqrt(), ..*d })
+            })
+            .collect();
+        let mut projection = input.discs.clone();
+        projection.sort_by(|a, b| a.centre[2].total_cmp(&b.centre[2]));
+        let walls: Vec<WallMark> = input.walls.iter().filter(|w| w.normal[2].abs() < 0.999).copied().collect();
+        draw_panel(&mut pixmap, view(0), &slice, &walls, frame);
+        draw_panel(&mut pixmap, view(1), &projection, &walls, frame);
+        if let Some(r) = Rect::from_xywh(panel_w as f32 - 1.0, 0.0, 2.0, h as f32) {
+            pixmap.fill_rect(r, &paint([0, 0, 0]), Transform::identity(), None);
+        }
+    }
+    let bar = scale_bar_length(frame[2] - frame[0]);
+    let bar_px = (bar * scale) as f32;
+    if let Some(r) = Rect::from_xywh(12.0, h as f32 - 16.0, bar_px.max(1.0), 5.0) {
+        pixmap.fill_rect(r, &paint([0, 0, 0]), Transform::identity(), None);
+    }
+    pixmap.encode_png().map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wall_traces_are_clipped_to_the_frame() {
+        let floor = WallMark { point: [0.0, 1.0, 0.0], normal: [0.0, 1.0, 0.0] };
+        let ((ax, ay), (bx, by)) = trace_in_frame(&floor, [-2.0, -2.0, 3.0, 2.0]).unwrap();
+        assert_eq!((ax.min(bx), ax.max(bx), ay, by), (-2.0, 3.0, 1.0, 1.0));
+        assert!(trace_in_frame(&floor, [-2.0, 2.0, 3.0, 4.0]).is_none());
+    }
+
+    #[test]
+    fn scale_bars_are_round() {
+        assert_eq!(scale_bar_length(10e-6), 2e-6);
+        assert!((scale_bar_length(30e-6) - 5e-6).abs() < 1e-18);
+        assert!((scale_bar_length(4e-6) - 5e-7).abs() < 1e-18);
+    }
+
+    #[test]
+    fn a_disc_is_painted_where_it_lies() {
+        let input = PictureInput {
+            dimension: 2,
+            discs: vec![Disc { centre: [0.0; 3], radius: 1e-6, colour: [255, 0, 0] }],
+            walls: vec![],
+        };
+        let png = render_png(&input, 100).unwrap();
+        let pixmap = Pixmap::decode_png(&png).unwrap();
+        let centre = pixmap.pixel(50, pixmap.height() / 2).unwrap();
+        assert_eq!((centre.red(), centre.green(), centre.blue()), (255, 0, 0));
+        let corner = pixmap.pixel(1, 1).unwrap();
+        assert_eq!((corner.red(), corner.green(), corner.blue()), (255, 255, 255));
+    }
+}
