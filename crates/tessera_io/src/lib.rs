@@ -15,4 +15,4 @@ pub use atomic::write_atomic;
 pub use picture::{Disc, PictureInput, WallMark, category_colour, render_png, scale_bar_length, sequential_colour};
 pub use plot::{Series, svg_plot};
 pub use table::Table;
-pub use vtp::{Frame, pvd, vtp};
+pub use vtp::{Frame, pvd, read_vtp, vtp};

@@ -163,7 +163,20 @@ pub fn scale_bar_length(extent: f64) -> f64 {
 /// ```
 pub fn render_png(input: &PictureInput, width_px: u32) -> Result<Vec<u8>, String> {
     let panels = if input.dimension == 3 { 2 } else { 1 };
-    let b = bounds(&input.discs).unwrap_or([-1e-6, -1e-6, 1e-6, 1e-6]);
+    let mut b = bounds(&input.discs).unwrap_or([-1e-6, -1e-6, 1e-6, 1e-6]);
+    // walls near the tissue (within half its extent) are brought into view
+    let reach = 0.5 * (b[2] - b[0]).max(b[3] - b[1]);
+    for w in &input.walls {
+        let (x, y) = (w.point[0], w.point[1]);
+        let near_x = w.normal[0].abs() > 0.5 && x > b[0] - reach && x < b[2] + reach;
+        let near_y = w.normal[1].abs() > 0.5 && y > b[1] - reach && y < b[3] + reach;
+        if near_x {
+            (b[0], b[2]) = (b[0].min(x), b[2].max(x));
+        }
+        if near_y {
+            (b[1], b[3]) = (b[1].min(y), b[3].max(y));
+        }
+    }
     let pad = 0.05 * (b[2] - b[0]).max(b[3] - b[1]).max(1e-9);
     let frame = [b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad];
     let panel_w = f64::from(width_px) / panels as f64;

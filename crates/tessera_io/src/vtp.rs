@@ -27,6 +27,8 @@ pub struct Frame {
     pub force: Vec<[f64; 3]>,
     /// Contact-force magnitudes, N.
     pub contact_force: Vec<f64>,
+    /// Display colours (sRGB), e.g. the kind's.
+    pub colour: Vec<[u8; 3]>,
 }
 
 fn encode(bytes: &[u8]) -> String {
@@ -54,7 +56,9 @@ fn f64s(v: impl Iterator<Item = f64>) -> Vec<u8> {
 /// let frame = tessera_io::Frame {
 ///     position: vec![[0.0, 0.0, 0.0]], id: vec![7], kind: vec![1], cell: vec![-1],
 ///     radius: vec![0.25e-6], velocity: vec![[0.0; 3]], force: vec![[0.0; 3]], contact_force: vec![0.0],
+///     colour: vec![[200, 60, 60]],
 /// };
+/// assert_eq!(tessera_io::read_vtp(&tessera_io::vtp(&frame)).unwrap(), frame);
 /// let text = tessera_io::vtp(&frame);
 /// assert!(text.contains(r#"NumberOfPoints="1""#));
 /// ```
@@ -78,6 +82,7 @@ pub fn vtp(frame: &Frame) -> String {
     array(&mut out, "Float64", "velocity", 3, &f64s(frame.velocity.iter().flatten().copied()));
     array(&mut out, "Float64", "force", 3, &f64s(frame.force.iter().flatten().copied()));
     array(&mut out, "Float64", "contact_force", 1, &f64s(frame.contact_force.iter().copied()));
+    array(&mut out, "UInt8", "colour", 3, &frame.colour.iter().flatten().copied().collect::<Vec<_>>());
     out.push_str("      </PointData>\n      <Points>\n");
     array(&mut out, "Float64", "Points", 3, &f64s(frame.position.iter().flatten().copied()));
     out.push_str("      </Points>\n      <Verts>\n");
@@ -104,6 +109,51 @@ pub fn pvd(entries: &[(f64, String)]) -> String {
     }
     out.push_str("  </Collection>\n</VTKFile>\n");
     out
+}
+
+/// The raw bytes of the data array called `name` in a `.vtp` written by [`vtp`].
+fn read_array(text: &str, name: &str) -> Result<Vec<u8>, String> {
+    let key = format!("Name=\"{name}\"");
+    let at = text.find(&key).ok_or_else(|| format!("no data array named {name}"))?;
+    let start = text[at..].find('>').map(|i| at + i + 1).ok_or("unterminated DataArray")?;
+    let end = text[start..].find("</DataArray>").map(|i| start + i).ok_or("unterminated DataArray")?;
+    let raw = base64::engine::general_purpose::STANDARD
+        .decode(text[start..end].trim())
+        .map_err(|e| format!("array {name}: {e}"))?;
+    if raw.len() < 8 || u64::from_le_bytes(raw[..8].try_into().unwrap_or_default()) as usize != raw.len() - 8 {
+        return Err(format!("array {name}: byte count header does not match its payload"));
+    }
+    Ok(raw[8..].to_vec())
+}
+
+fn chunks<const N: usize, T>(bytes: &[u8], f: impl Fn([u8; N]) -> T) -> Vec<T> {
+    bytes.chunks_exact(N).map(|c| f(c.try_into().unwrap_or([0; N]))).collect()
+}
+
+fn triples(v: Vec<f64>) -> Vec<[f64; 3]> {
+    v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+}
+
+/// Reads back a frame written by [`vtp`] (for `tessera render`).
+pub fn read_vtp(text: &str) -> Result<Frame, String> {
+    let f = |name| read_array(text, name).map(|b| chunks(&b, f64::from_le_bytes));
+    let frame = Frame {
+        position: triples(f("Points")?),
+        id: chunks(&read_array(text, "id")?, |b| i64::from_le_bytes(b) as u64),
+        kind: chunks(&read_array(text, "kind")?, i32::from_le_bytes),
+        cell: chunks(&read_array(text, "cell_id")?, i64::from_le_bytes),
+        radius: f("radius")?,
+        velocity: triples(f("velocity")?),
+        force: triples(f("force")?),
+        contact_force: f("contact_force")?,
+        colour: read_array(text, "colour")?.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+    };
+    let n = frame.position.len();
+    let lengths = [frame.id.len(), frame.kind.len(), frame.cell.len(), frame.radius.len(), frame.colour.len()];
+    if lengths.iter().any(|&l| l != n) {
+        return Err(format!("arrays disagree on the number of points ({n} points, lengths {lengths:?})"));
+    }
+    Ok(frame)
 }
 
 #[cfg(test)]

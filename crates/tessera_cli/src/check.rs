@@ -1,0 +1,62 @@
+//! `tessera check`: validates a scene and prints what a run of it would be:
+//! kinds, particle counts, the critical and chosen time steps, the expected
+//! steps, and neighbour and memory estimates.
+
+use std::{fmt::Write, path::Path};
+
+use tessera_core::KindId;
+use tessera_scene::Scene;
+
+use crate::{error::CliError, run::expected_steps, scene_io};
+
+/// Checks the scene and returns the report text.
+pub fn check(path: &Path, sets: &[String], seed: Option<u64>) -> Result<String, CliError> {
+    let scene = scene_io::load(path, sets, seed)?;
+    match scene.dimension {
+        2 => report::<2>(&scene),
+        3 => report::<3>(&scene),
+        d => Err(CliError::BadInput(format!("dimension: must be 2 or 3, got {d}"))),
+    }
+}
+
+fn report<const D: usize>(scene: &Scene) -> Result<String, CliError> {
+    let prepared = tessera_scene::prepare::<D>(scene)?;
+    let (mut sim, plan) = prepared.build()?;
+    let mut counts = vec![0usize; sim.kinds().len()];
+    for p in sim.particles() {
+        counts[p.kind.index()] += 1;
+    }
+    let mut out = String::new();
+    let _ = writeln!(out, "scene `{}`: {D}D, seed {}", scene.name, scene.seed);
+    let _ = writeln!(out, "particles: {}", plan.particle_count);
+    for (i, &n) in counts.iter().enumerate() {
+        if n > 0 {
+            let k = sim.kinds().get(KindId(i as u16));
+            let _ = writeln!(
+                out,
+                "  {:<6} {n:>9}  R = {:.3e} m, E = {:.3e} Pa, beta = {:.3e} kg/s",
+                k.name, k.radius, k.youngs_modulus, k.drag
+            );
+        }
+    }
+    let _ =
+        writeln!(out, "walls: {}", if plan.wall_names.is_empty() { "none".into() } else { plan.wall_names.join(", ") });
+    let dt = sim.dt();
+    let _ = writeln!(out, "critical dt: {:.4e} s (set by {})", sim.critical_step().dt, sim.critical_step_source());
+    let _ = writeln!(out, "chosen dt:   {dt:.4e} s");
+    let steps = expected_steps(&plan, sim.walls(), dt);
+    let mut total = 0u64;
+    for (p, n) in plan.phases.iter().zip(&steps) {
+        total = total.saturating_add(*n);
+        let shown = if *n == u64::MAX { "unbounded".to_string() } else { n.to_string() };
+        let _ = writeln!(out, "  phase `{}`: about {shown} steps", p.name);
+    }
+    let _ = writeln!(out, "expected steps: about {total} ({:.4e} s simulated)", total as f64 * dt);
+    let entries = sim.neighbour_entries();
+    let n = plan.particle_count.max(1);
+    let _ = writeln!(out, "neighbour entries: {entries} ({:.1} per particle)", entries as f64 / n as f64);
+    // packed buffers (~14 vectors and scalars of 8 bytes per particle and dimension), the list, the ECS
+    let bytes = plan.particle_count * (16 * D * 8 + 64) + entries * 4 + plan.particle_count * 160;
+    let _ = writeln!(out, "memory estimate: {:.1} MiB", bytes as f64 / (1024.0 * 1024.0));
+    Ok(out)
+}

@@ -1,0 +1,17 @@
+//! # tessera_cli
+//!
+//! The `tessera` command as a library: [`run`] (a scene through its protocol
+//! into a run directory), [`check`] (validate and estimate), [`render`] (a frame
+//! to PNG) and the exit code of every failure ([`CliError`]).
+
+mod check;
+mod error;
+mod observe;
+mod render;
+mod run;
+mod scene_io;
+
+pub use check::check;
+pub use error::CliError;
+pub use render::render;
+pub use run::{RunOptions, RunReport, run};

@@ -1,0 +1,144 @@
+//! The `tessera` command.
+//!
+//! Exit codes: 0 done, 2 bad input, 3 simulation unstable, 1 anything else
+//! (including an interrupted run, which leaves a checkpoint to resume from).
+
+use std::{
+    path::PathBuf,
+    process::ExitCode,
+    sync::{
+        Arc,
+        atomic::{AtomicBool, Ordering},
+    },
+};
+
+use clap::{Parser, Subcommand, ValueEnum};
+use tessera_cli::{CliError, RunOptions};
+use tessera_scene::ColourBy;
+
+#[derive(Parser)]
+#[command(name = "tessera", version, about = "Discrete-particle simulation of tissue mechanics (Gardiner et al. 2015)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene into a run directory.
+    Run {
+        /// The scene file (JSON).
+        scene: PathBuf,
+        /// The run directory (new or empty, or the one given to --resume).
+        #[arg(long)]
+        out: PathBuf,
+        /// Worker threads (0: one per core). Results do not depend on it.
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Replaces the scene's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Overrides a scene field, e.g. `--set walls[1].velocity=[0,-0.25]`.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        sets: Vec<String>,
+        /// Continue the run in this directory from its checkpoint.
+        #[arg(long)]
+        resume: Option<PathBuf>,
+    },
+    /// Validate a scene and print its kinds, counts, time step and estimates.
+    Check {
+        /// The scene file (JSON).
+        scene: PathBuf,
+        /// Replaces the scene's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Overrides a scene field.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        sets: Vec<String>,
+    },
+    /// Render a frame (`frames/NNNNNN.vtp`) as a PNG.
+    Render {
+        /// The frame.
+        frame: PathBuf,
+        /// The PNG to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// The colouring.
+        #[arg(long, value_enum, default_value_t = Colour::Kind)]
+        colour_by: Colour,
+        /// Width in pixels.
+        #[arg(long, default_value_t = 1000)]
+        width: u32,
+    },
+    /// Print the JSON Schema of scene files.
+    Schema,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Colour {
+    Kind,
+    ContactForce,
+    Speed,
+    Cell,
+}
+
+impl From<Colour> for ColourBy {
+    fn from(c: Colour) -> Self {
+        match c {
+            Colour::Kind => Self::Kind,
+            Colour::ContactForce => Self::ContactForce,
+            Colour::Speed => Self::Speed,
+            Colour::Cell => Self::Cell,
+        }
+    }
+}
+
+fn execute(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        Command::Run { scene, out, threads, seed, sets, resume } => {
+            let interrupt = Arc::new(AtomicBool::new(false));
+            let flag = interrupt.clone();
+            // a second Ctrl-C while the checkpoint is written is ignored
+            let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+            let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
+            let options = RunOptions { scene, out: out.clone(), threads, seed, sets, resume, progress };
+            let report = tessera_cli::run(&options, &interrupt)?;
+            eprintln!("done: {} steps, {:.4e} s simulated; results in {}", report.steps, report.time, out.display());
+            Ok(())
+        }
+        Command::Check { scene, seed, sets } => {
+            print!("{}", tessera_cli::check(&scene, &sets, seed)?);
+            Ok(())
+        }
+        Command::Render { frame, out, colour_by, width } => tessera_cli::render(&frame, &out, colour_by.into(), width),
+        Command::Schema => {
+            println!("{}", serde_json::to_string_pretty(&tessera_scene::schema()).unwrap_or_default());
+            Ok(())
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match execute(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}

@@ -1,0 +1,93 @@
+//! What the run reads off a simulation for its outputs: frames, pictures and
+//! metrics, all in ascending particle id (independent of the packed order).
+
+use tessera_core::{CellMember, ContactForce, Force, Kind, KindRegistry, Particle, Position, Radius, Real, Velocity};
+use tessera_io::{Disc, Frame, PictureInput, WallMark, category_colour, sequential_colour};
+use tessera_mechanics::PairLaw;
+use tessera_scene::ColourBy;
+use tessera_sim::Sim;
+
+fn three<const D: usize>(v: &tessera_core::Vector<D>) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    for (o, c) in out.iter_mut().zip(v.iter()) {
+        *o = *c;
+    }
+    out
+}
+
+/// The current state as a frame, by ascending particle id.
+pub fn frame<const D: usize, L: PairLaw>(sim: &mut Sim<D, L>) -> Frame {
+    let kinds: KindRegistry = sim.kinds().clone();
+    let world = sim.world_mut();
+    let mut q = world.query::<(
+        &Particle,
+        &Kind,
+        &Position<D>,
+        &Velocity<D>,
+        &Radius,
+        Option<&CellMember>,
+        Option<&Force<D>>,
+        Option<&ContactForce>,
+    )>();
+    let mut rows: Vec<_> = q.iter(world).collect();
+    rows.sort_by_key(|r| r.0.0);
+    let mut f = Frame::default();
+    for (p, k, x, v, r, cell, force, contact) in rows {
+        f.position.push(three(&x.0));
+        f.id.push(p.0.0);
+        f.kind.push(i32::from(k.0.0));
+        f.cell.push(cell.map_or(-1, |c| c.0.0 as i64));
+        f.radius.push(r.0);
+        f.velocity.push(three(&v.0));
+        f.force.push(force.map_or([0.0; 3], |f| three(&f.0)));
+        f.contact_force.push(contact.map_or(0.0, |c| c.0));
+        f.colour.push(kinds.try_get(k.0).map_or([128, 128, 128], |k| k.colour));
+    }
+    f
+}
+
+/// The walls' current traces, for pictures.
+pub fn wall_marks<const D: usize, L: PairLaw>(sim: &Sim<D, L>) -> Vec<WallMark> {
+    let time = sim.clock().time;
+    sim.walls()
+        .iter()
+        .map(|w| WallMark { point: three(&(w.origin + w.velocity * time)), normal: three(&w.normal) })
+        .collect()
+}
+
+/// A picture of a frame, coloured as asked.
+pub fn picture(frame: &Frame, dimension: usize, walls: Vec<WallMark>, colour_by: ColourBy) -> PictureInput {
+    let speed: Vec<Real> = frame.velocity.iter().map(|v| v.iter().map(|c| c * c).sum::<f64>().sqrt()).collect();
+    let scale = |values: &[Real]| values.iter().copied().fold(0.0, Real::max).max(Real::MIN_POSITIVE);
+    let (force_max, speed_max) = (scale(&frame.contact_force), scale(&speed));
+    let discs = (0..frame.position.len())
+        .map(|i| Disc {
+            centre: frame.position[i],
+            radius: frame.radius[i],
+            colour: match colour_by {
+                ColourBy::Kind => frame.colour[i],
+                ColourBy::ContactForce => sequential_colour(frame.contact_force[i] / force_max),
+                ColourBy::Speed => sequential_colour(speed[i] / speed_max),
+                ColourBy::Cell if frame.cell[i] < 0 => [200, 200, 200],
+                ColourBy::Cell => category_colour(frame.cell[i] as u64),
+            },
+        })
+        .collect();
+    PictureInput { dimension, discs, walls }
+}
+
+/// Scalar metrics of the current state, by name (SI units in the names).
+pub fn metrics(frame: &Frame, masses: &[Real]) -> Vec<(&'static str, f64)> {
+    let mut kinetic = 0.0;
+    let mut max_speed: f64 = 0.0;
+    for (v, &k) in frame.velocity.iter().zip(&frame.kind) {
+        let v2: f64 = v.iter().map(|c| c * c).sum();
+        let m = masses.get(k as usize).copied().unwrap_or(0.0);
+        if m.is_finite() {
+            kinetic += 0.5 * m * v2;
+        }
+        max_speed = max_speed.max(v2.sqrt());
+    }
+    let max_contact = frame.contact_force.iter().copied().fold(0.0, f64::max);
+    vec![("kinetic_energy_J", kinetic), ("max_speed_m_per_s", max_speed), ("max_contact_force_N", max_contact)]
+}

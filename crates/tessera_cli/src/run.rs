@@ -1,0 +1,684 @@
+//! `tessera run`: a scene through its protocol phases into a run directory,
+//! with checkpoints that resume bit for bit.
+//!
+//! Every file is written atomically. `summary.json` is written last, so a run
+//! directory without one (or with a `status` other than `done`) is visibly
+//! incomplete.
+
+use std::{
+    collections::BTreeMap,
+    fs,
+    path::{Path, PathBuf},
+    sync::atomic::{AtomicBool, Ordering},
+    time::Instant,
+};
+
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+use tessera_core::{Real, Vector};
+use tessera_io::{Series, Table, render_png, svg_plot, write_atomic};
+use tessera_mechanics::PaperLaw;
+use tessera_scene::{Interval, Plan, Scene};
+use tessera_sim::{Sim, SimError, SimState};
+
+use crate::{
+    error::{CliError, io},
+    observe, scene_io,
+};
+
+/// The options of `tessera run`.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// The scene file.
+    pub scene: PathBuf,
+    /// The run directory.
+    pub out: PathBuf,
+    /// Worker threads (0: one per core).
+    pub threads: usize,
+    /// Replaces the scene's seed.
+    pub seed: Option<u64>,
+    /// `PATH=VALUE` overrides.
+    pub sets: Vec<String>,
+    /// A run directory to continue from its checkpoint.
+    pub resume: Option<PathBuf>,
+    /// Whether to draw a progress bar (on a terminal).
+    pub progress: bool,
+}
+
+/// What a finished run reports.
+#[derive(Clone, Debug)]
+pub struct RunReport {
+    /// Steps taken in all.
+    pub steps: u64,
+    /// Simulated time, s.
+    pub time: Real,
+}
+
+/// A checkpoint: the resolved scene it belongs to, the simulation state, and
+/// where the run stood in its protocol and outputs.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(bound(deserialize = ""))]
+struct Checkpoint<const D: usize> {
+    format: String,
+    version: u32,
+    scene: Value,
+    state: SimState<D>,
+    phase: usize,
+    phase_start_step: u64,
+    phase_start_time: Real,
+    frames: Vec<(Real, String)>,
+    images: u64,
+    metrics_rows: usize,
+    walls_rows: usize,
+    force_rows: usize,
+    phases_done: Vec<Value>,
+    wall_time_s: f64,
+}
+
+const CHECKPOINT_FORMAT: &str = "tessera-checkpoint";
+const CHECKPOINT_FILE: &str = "checkpoint.json";
+
+const METRICS_HEADER: &[&str] = &[
+    "time_s",
+    "step",
+    "phase",
+    "kinetic_energy_J",
+    "max_speed_m_per_s",
+    "max_contact_force_N",
+    "neighbour_entries",
+    "neighbour_rebuilds",
+];
+const WALLS_HEADER: &[&str] = &[
+    "time_s",
+    "step",
+    "wall",
+    "travel_m",
+    "point_x_m",
+    "point_y_m",
+    "point_z_m",
+    "force_x_N",
+    "force_y_N",
+    "force_z_N",
+    "normal_force_N",
+];
+const FORCE_HEADER: &[&str] = &["time_s", "step", "wall", "displacement_m", "strain", "force_N"];
+
+/// Runs a scene as `tessera run` does.
+pub fn run(options: &RunOptions, interrupt: &AtomicBool) -> Result<RunReport, CliError> {
+    let scene = scene_io::load(&options.scene, &options.sets, options.seed)?;
+    let resume_from = match &options.resume {
+        Some(dir) => Some(read_checkpoint_value(dir)?),
+        None => None,
+    };
+    prepare_out_dir(options)?;
+    match scene.dimension {
+        2 => run_in::<2>(options, &scene, resume_from, interrupt),
+        3 => run_in::<3>(options, &scene, resume_from, interrupt),
+        d => Err(CliError::BadInput(format!("dimension: must be 2 or 3, got {d}"))),
+    }
+}
+
+fn read_checkpoint_value(dir: &Path) -> Result<Value, CliError> {
+    let path = dir.join(CHECKPOINT_FILE);
+    let text = fs::read_to_string(&path)
+        .map_err(|e| CliError::BadInput(format!("--resume {}: no readable checkpoint ({e})", dir.display())))?;
+    serde_json::from_str(&text).map_err(|e| CliError::BadInput(format!("--resume {}: {e}", path.display())))
+}
+
+/// The run directory must be new or empty, unless the run resumes in place; a
+/// resume into a new directory copies the old one first. Nothing is overwritten.
+fn prepare_out_dir(options: &RunOptions) -> Result<(), CliError> {
+    let out = &options.out;
+    let same = options
+        .resume
+        .as_ref()
+        .is_some_and(|r| fs::canonicalize(r).ok().zip(fs::canonicalize(out).ok()).is_some_and(|(a, b)| a == b));
+    if same {
+        return Ok(());
+    }
+    if out.exists() && fs::read_dir(out).map_err(|e| io(out, e))?.next().is_some() {
+        return Err(CliError::BadInput(format!(
+            "--out {}: the directory exists and is not empty; choose a new one (nothing was overwritten)",
+            out.display()
+        )));
+    }
+    fs::create_dir_all(out).map_err(|e| io(out, e))?;
+    if let Some(from) = &options.resume {
+        copy_dir(from, out)?;
+    }
+    Ok(())
+}
+
+fn copy_dir(from: &Path, to: &Path) -> Result<(), CliError> {
+    for entry in fs::read_dir(from).map_err(|e| io(from, e))? {
+        let entry = entry.map_err(|e| io(from, e))?;
+        let target = to.join(entry.file_name());
+        if entry.path().is_dir() {
+            fs::create_dir_all(&target).map_err(|e| io(&target, e))?;
+            copy_dir(&entry.path(), &target)?;
+        } else {
+            fs::copy(entry.path(), &target).map_err(|e| io(&target, e))?;
+        }
+    }
+    Ok(())
+}
+
+/// The run's outputs as they accumulate.
+struct Outputs<'a> {
+    dir: &'a Path,
+    metrics: Table,
+    walls: Table,
+    force: Table,
+    frames: Vec<(Real, String)>,
+    images: u64,
+    last_flush: Instant,
+}
+
+impl Outputs<'_> {
+    fn flush(&mut self) -> Result<(), CliError> {
+        for (table, name) in
+            [(&self.metrics, "metrics.csv"), (&self.walls, "walls.csv"), (&self.force, "force_displacement.csv")]
+        {
+            let path = self.dir.join(name);
+            table.write(&path).map_err(|e| io(&path, e))?;
+        }
+        let path = self.dir.join("frames.pvd");
+        write_atomic(&path, tessera_io::pvd(&self.frames).as_bytes()).map_err(|e| io(&path, e))?;
+        self.last_flush = Instant::now();
+        Ok(())
+    }
+}
+
+/// Wall geometry the metrics need: initial point, normal, and the reference
+/// length of a compression, if any phase names one.
+struct WallInfo<const D: usize> {
+    name: String,
+    start: Vector<D>,
+    normal: Vector<D>,
+    moving: bool,
+    reference_length: Option<Real>,
+}
+
+fn wall_infos<const D: usize>(sim: &Sim<D, PaperLaw>, plan: &Plan<D>) -> Vec<WallInfo<D>> {
+    sim.walls()
+        .iter()
+        .enumerate()
+        .map(|(i, w)| WallInfo {
+            name: w.name.clone(),
+            start: w.origin,
+            normal: w.normal,
+            moving: w.velocity.norm() > 0.0
+                || plan.phases.iter().any(|p| p.wall_velocities.iter().any(|(k, v)| *k == i && v.norm() > 0.0)),
+            reference_length: plan
+                .phases
+                .iter()
+                .filter_map(|p| p.stop.compression.as_ref())
+                .find(|c| c.wall == i)
+                .map(|c| c.reference_length),
+        })
+        .collect()
+}
+
+fn travel<const D: usize>(sim: &Sim<D, PaperLaw>, info: &WallInfo<D>, index: usize) -> Real {
+    let w = &sim.walls()[index];
+    (w.origin + w.velocity * sim.clock().time - info.start).dot(&info.normal)
+}
+
+fn num(v: f64) -> String {
+    format!("{v:e}")
+}
+
+fn record_rows<const D: usize>(
+    sim: &mut Sim<D, PaperLaw>,
+    plan: &Plan<D>,
+    walls: &[WallInfo<D>],
+    phase: &str,
+    out: &mut Outputs,
+) -> Vec<(String, f64)> {
+    let frame = observe::frame(sim);
+    let masses: Vec<Real> = sim.kinds().iter().map(|(_, k)| if k.fixed { Real::INFINITY } else { k.mass }).collect();
+    let clock = sim.clock();
+    let metrics = observe::metrics(&frame, &masses);
+    let mut row = vec![num(clock.time), clock.step.to_string(), phase.to_string()];
+    row.extend(metrics.iter().map(|(_, v)| num(*v)));
+    row.push(sim.neighbour_entries().to_string());
+    row.push(sim.neighbour_rebuilds().to_string());
+    out.metrics.push(row);
+    let mut finals: Vec<(String, f64)> = metrics.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+    let reactions = sim.wall_reactions().to_vec();
+    for (i, info) in walls.iter().enumerate() {
+        let w = &sim.walls()[i];
+        let point = w.origin + w.velocity * clock.time;
+        let force = reactions.get(i).map_or(Vector::<D>::zeros(), |r| r.total());
+        // the force the particles press the wall with, against its normal
+        let normal_force = -force.dot(&info.normal);
+        let t = travel(sim, info, i);
+        let c = |v: &Vector<D>, d: usize| if d < D { num(v[d]) } else { num(0.0) };
+        out.walls.push(vec![
+            num(clock.time),
+            clock.step.to_string(),
+            info.name.clone(),
+            num(t),
+            c(&point, 0),
+            c(&point, 1),
+            c(&point, 2),
+            c(&force, 0),
+            c(&force, 1),
+            c(&force, 2),
+            num(normal_force),
+        ]);
+        if info.moving {
+            let strain = info.reference_length.map_or(f64::NAN, |l| t / l);
+            out.force.push(vec![
+                num(clock.time),
+                clock.step.to_string(),
+                info.name.clone(),
+                num(t),
+                if strain.is_nan() { String::new() } else { num(strain) },
+                num(normal_force),
+            ]);
+            if !strain.is_nan() {
+                finals.push((format!("wall.{}.strain", info.name), strain));
+            }
+        }
+        finals.push((format!("wall.{}.travel_m", info.name), t));
+        finals.push((format!("wall.{}.normal_force_N", info.name), normal_force));
+    }
+    let _ = plan;
+    finals.push(("neighbour_entries".into(), sim.neighbour_entries() as f64));
+    finals
+}
+
+fn write_frame<const D: usize>(sim: &mut Sim<D, PaperLaw>, out: &mut Outputs) -> Result<(), CliError> {
+    let frame = observe::frame(sim);
+    let name = format!("frames/{:06}.vtp", out.frames.len());
+    let path = out.dir.join(&name);
+    write_atomic(&path, tessera_io::vtp(&frame).as_bytes()).map_err(|e| io(&path, e))?;
+    out.frames.push((sim.clock().time, name));
+    out.flush()
+}
+
+fn write_picture<const D: usize>(sim: &mut Sim<D, PaperLaw>, plan: &Plan<D>, path: &Path) -> Result<(), CliError> {
+    let frame = observe::frame(sim);
+    let input = observe::picture(&frame, D, observe::wall_marks(sim), plan.colour_by);
+    let png = render_png(&input, plan.width_px).map_err(|e| io(path, e))?;
+    write_atomic(path, &png).map_err(|e| io(path, e))
+}
+
+/// Expected steps of each phase at time step `dt`.
+pub fn expected_steps<const D: usize>(plan: &Plan<D>, walls: &[tessera_mechanics::Wall<D>], dt: Real) -> Vec<u64> {
+    let mut velocity: Vec<Vector<D>> = walls.iter().map(|w| w.velocity).collect();
+    plan.phases
+        .iter()
+        .map(|p| {
+            for (w, v) in &p.wall_velocities {
+                velocity[*w] = *v;
+            }
+            let mut n = u64::MAX;
+            if let Some(s) = p.stop.steps {
+                n = n.min(s);
+            }
+            if let Some(t) = p.stop.time {
+                n = n.min((t / dt).ceil() as u64);
+            }
+            if let Some(c) = &p.stop.compression {
+                let speed = velocity[c.wall].dot(&walls[c.wall].normal);
+                if speed > 0.0 {
+                    n = n.min((c.strain * c.reference_length / speed / dt).ceil() as u64);
+                }
+            }
+            n
+        })
+        .collect()
+}
+
+#[allow(clippy::too_many_lines)]
+fn run_in<const D: usize>(
+    options: &RunOptions,
+    scene: &Scene,
+    resume: Option<Value>,
+    interrupt: &AtomicBool,
+) -> Result<RunReport, CliError> {
+    let started = Instant::now();
+    let scene_value = serde_json::to_value(scene).map_err(|e| CliError::Other(e.to_string()))?;
+    let checkpoint: Option<Checkpoint<D>> = match resume {
+        None => None,
+        Some(v) => {
+            let cp: Checkpoint<D> = serde_json::from_value(v)
+                .map_err(|e| CliError::BadInput(format!("--resume: not a {D}D Tessera checkpoint ({e})")))?;
+            if cp.format != CHECKPOINT_FORMAT || cp.version != 1 {
+                return Err(CliError::BadInput(format!(
+                    "--resume: unsupported checkpoint {} v{}",
+                    cp.format, cp.version
+                )));
+            }
+            if cp.scene != scene_value {
+                return Err(CliError::BadInput(
+                    "--resume: the checkpoint was written for a different scene (compare scene.resolved.json; the same --set and --seed must be given)".into(),
+                ));
+            }
+            Some(cp)
+        }
+    };
+    let mut prepared = tessera_scene::prepare::<D>(scene)?;
+    prepared.builder = prepared.builder.threads(options.threads);
+    let (mut sim, plan) = prepared.build()?;
+    let dir = options.out.as_path();
+    for sub in ["frames", "images"] {
+        fs::create_dir_all(dir.join(sub)).map_err(|e| io(&dir.join(sub), e))?;
+    }
+    let resolved_path = dir.join("scene.resolved.json");
+    let resolved_text = serde_json::to_string_pretty(&scene_value).unwrap_or_default();
+    write_atomic(&resolved_path, resolved_text.as_bytes()).map_err(|e| io(&resolved_path, e))?;
+    let provenance = json!({
+        "tessera_version": env!("CARGO_PKG_VERSION"),
+        "git_revision": env!("TESSERA_GIT_REVISION"),
+        "seed": scene.seed,
+        "threads": options.threads,
+        "command": std::env::args().collect::<Vec<_>>(),
+        "scene_file": options.scene.display().to_string(),
+        "sets": options.sets,
+        "resumed_from": options.resume.as_ref().map(|p| p.display().to_string()),
+        "simulation": sim.describe(),
+        "plugins": [],
+        "rules": [],
+    });
+    let provenance_path = dir.join("provenance.json");
+    write_atomic(&provenance_path, serde_json::to_string_pretty(&provenance).unwrap_or_default().as_bytes())
+        .map_err(|e| io(&provenance_path, e))?;
+
+    let walls = wall_infos(&sim, &plan);
+    let mut out = Outputs {
+        dir,
+        metrics: Table::new(METRICS_HEADER),
+        walls: Table::new(WALLS_HEADER),
+        force: Table::new(FORCE_HEADER),
+        frames: Vec::new(),
+        images: 0,
+        last_flush: Instant::now(),
+    };
+    let (mut phase_index, mut phase_start_step, mut phase_start_time, mut previous_wall_time) = (0, 0, 0.0, 0.0);
+    let mut resumed_mid_phase = false;
+    let mut finals: Vec<(String, f64)> = Vec::new();
+    let mut phase_log: Vec<Value> = Vec::new();
+    if let Some(cp) = &checkpoint {
+        sim.restore_state(&cp.state).map_err(|e| CliError::BadInput(format!("--resume: {e}")))?;
+        let read = |name: &str, header: &[&str], rows: usize| -> Result<Table, CliError> {
+            let path = dir.join(name);
+            let mut t = Table::read(&path, header).map_err(|e| CliError::BadInput(format!("--resume: {e}")))?;
+            if t.len() < rows {
+                return Err(CliError::BadInput(format!(
+                    "--resume: {} has fewer rows than its checkpoint",
+                    path.display()
+                )));
+            }
+            t.truncate(rows);
+            Ok(t)
+        };
+        out.metrics = read("metrics.csv", METRICS_HEADER, cp.metrics_rows)?;
+        out.walls = read("walls.csv", WALLS_HEADER, cp.walls_rows)?;
+        out.force = read("force_displacement.csv", FORCE_HEADER, cp.force_rows)?;
+        out.frames = cp.frames.clone();
+        out.images = cp.images;
+        (phase_index, phase_start_step, phase_start_time) = (cp.phase, cp.phase_start_step, cp.phase_start_time);
+        previous_wall_time = cp.wall_time_s;
+        phase_log = cp.phases_done.clone();
+        resumed_mid_phase = true;
+        tracing::info!(step = cp.state.step, "resumed from checkpoint");
+    } else {
+        finals = record_rows(&mut sim, &plan, &walls, &plan.phases[0].name, &mut out);
+        if plan.frames.is_some() {
+            write_frame(&mut sim, &mut out)?;
+        }
+    }
+
+    let dt = sim.dt();
+    let expected: u64 =
+        expected_steps(&plan, &scene_walls(&sim, scene), dt).iter().fold(0u64, |a, &b| a.saturating_add(b));
+    let bar = progress_bar(options.progress, expected, sim.clock().step);
+    let mut failure: Option<SimError> = None;
+    let mut interrupted = false;
+
+    'phases: while phase_index < plan.phases.len() {
+        let phase = &plan.phases[phase_index];
+        if !resumed_mid_phase {
+            for (w, v) in &phase.wall_velocities {
+                sim.set_wall_velocity(*w, *v);
+            }
+            phase_start_step = sim.clock().step;
+            phase_start_time = sim.clock().time;
+        }
+        resumed_mid_phase = false;
+        let stopped_by = loop {
+            let clock = sim.clock();
+            if let Some(s) = phase.stop.steps
+                && clock.step - phase_start_step >= s
+            {
+                break "steps";
+            }
+            if let Some(t) = phase.stop.time
+                && clock.time - phase_start_time >= t * (1.0 - 1e-12)
+            {
+                break "time";
+            }
+            if let Some(c) = &phase.stop.compression
+                && travel(&sim, &walls[c.wall], c.wall) >= c.strain * c.reference_length
+            {
+                break "compression";
+            }
+            if interrupt.load(Ordering::SeqCst) {
+                interrupted = true;
+                break 'phases;
+            }
+            let before = clock.time;
+            if let Err(e) = sim.step() {
+                failure = Some(e);
+                break 'phases;
+            }
+            let clock = sim.clock();
+            if plan.metrics.due(clock.step, before, clock.time) {
+                finals = record_rows(&mut sim, &plan, &walls, &phase.name, &mut out);
+            }
+            if plan.frames.is_some_and(|f| f.due(clock.step, before, clock.time)) {
+                write_frame(&mut sim, &mut out)?;
+            }
+            if plan.images.is_some_and(|f| f.due(clock.step, before, clock.time)) {
+                let path = dir.join(format!("images/{:06}.png", out.images));
+                write_picture(&mut sim, &plan, &path)?;
+                out.images += 1;
+            }
+            if plan.checkpoint.is_some_and(|f: Interval| f.due(clock.step, before, clock.time)) {
+                let wall = previous_wall_time + started.elapsed().as_secs_f64();
+                write_checkpoint(
+                    &sim,
+                    &scene_value,
+                    (phase_index, phase_start_step, phase_start_time),
+                    &phase_log,
+                    &mut out,
+                    wall,
+                )?;
+            }
+            if out.last_flush.elapsed().as_secs_f64() > 2.0 {
+                out.flush()?;
+            }
+            if clock.step.is_multiple_of(64) {
+                bar.set_position(clock.step);
+                bar.set_message(format!("t = {:.4e} s, phase {}", clock.time, phase.name));
+            }
+        };
+        let clock = sim.clock();
+        phase_log.push(
+            json!({"name": phase.name, "end_step": clock.step, "end_time_s": clock.time, "stopped_by": stopped_by}),
+        );
+        phase_index += 1;
+    }
+    bar.finish_and_clear();
+
+    let clock = sim.clock();
+    let wall_time = previous_wall_time + started.elapsed().as_secs_f64();
+    if interrupted {
+        write_checkpoint(
+            &sim,
+            &scene_value,
+            (phase_index, phase_start_step, phase_start_time),
+            &phase_log,
+            &mut out,
+            wall_time,
+        )?;
+    }
+    // the final state (the last good one when the run went unstable)
+    let last_phase = plan.phases.get(phase_index.min(plan.phases.len() - 1)).map_or("", |p| p.name.as_str());
+    if out.metrics.rows().last().is_none_or(|r| r[1] != clock.step.to_string()) {
+        finals = record_rows(&mut sim, &plan, &walls, last_phase, &mut out);
+    } else if finals.is_empty() {
+        finals = record_rows(&mut sim, &plan, &walls, last_phase, &mut out);
+        out.metrics.truncate(out.metrics.len() - 1);
+    }
+    if plan.frames.is_some() && out.frames.last().is_none_or(|f| f.0 != clock.time) {
+        write_frame(&mut sim, &mut out)?;
+    }
+    write_picture(&mut sim, &plan, &dir.join("final.png"))?;
+    write_force_plot(&out, dir)?;
+    if !interrupted && failure.is_none() {
+        write_checkpoint(
+            &sim,
+            &scene_value,
+            (phase_index, phase_start_step, phase_start_time),
+            &phase_log,
+            &mut out,
+            wall_time,
+        )?;
+    }
+    out.flush()?;
+
+    let status = if failure.is_some() {
+        "unstable"
+    } else if interrupted {
+        "interrupted"
+    } else {
+        "done"
+    };
+    let mut by_kind = BTreeMap::new();
+    let frame = observe::frame(&mut sim);
+    for k in &frame.kind {
+        *by_kind.entry(sim.kinds().name(tessera_core::KindId(*k as u16)).to_string()).or_insert(0u64) += 1;
+    }
+    let mut metrics = serde_json::Map::new();
+    for (k, v) in &finals {
+        metrics.insert(k.clone(), json!(v));
+    }
+    let mut summary = json!({
+        "status": status,
+        "steps": clock.step,
+        "dt_s": dt,
+        "critical_dt_s": sim.critical_step().dt,
+        "critical_dt_source": sim.critical_step_source(),
+        "sim_time_s": clock.time,
+        "wall_time_s": wall_time,
+        "threads": options.threads,
+        "seed": scene.seed,
+        "particles": {"total": frame.kind.len(), "by_kind": by_kind},
+        "phases": phase_log,
+        "frames": out.frames.len(),
+        "neighbour_rebuilds": sim.neighbour_rebuilds(),
+        "metrics": metrics,
+    });
+    if let Some(SimError::Unstable(e)) = &failure {
+        summary["error"] = json!({
+            "message": e.to_string(),
+            "step": e.step,
+            "time_s": e.time,
+            "particle": e.particle.0,
+            "partner": e.partner.map(|p| p.0),
+            "quantity": format!("{:?}", e.quantity),
+            "value": e.value,
+            "limit": e.limit,
+        });
+    }
+    let summary_path = dir.join("summary.json");
+    write_atomic(&summary_path, serde_json::to_string_pretty(&summary).unwrap_or_default().as_bytes())
+        .map_err(|e| io(&summary_path, e))?;
+    if let Some(SimError::Unstable(e)) = failure {
+        return Err(CliError::Unstable(e.to_string()));
+    }
+    if interrupted {
+        return Err(CliError::Other(format!(
+            "interrupted at step {}; a checkpoint is in {}: continue with `tessera run {} --out {} --resume {}`",
+            clock.step,
+            dir.display(),
+            options.scene.display(),
+            dir.display(),
+            dir.display()
+        )));
+    }
+    Ok(RunReport { steps: clock.step, time: clock.time })
+}
+
+/// The walls as the scene starts them (for the expected step count).
+fn scene_walls<const D: usize>(sim: &Sim<D, PaperLaw>, scene: &Scene) -> Vec<tessera_mechanics::Wall<D>> {
+    let mut walls = sim.walls().to_vec();
+    for (w, entry) in walls.iter_mut().zip(&scene.walls) {
+        w.velocity = entry.velocity.as_deref().map_or(Vector::zeros(), |v| Vector::<D>::from_fn(|i, _| v[i]));
+    }
+    walls
+}
+
+fn write_checkpoint<const D: usize>(
+    sim: &Sim<D, PaperLaw>,
+    scene: &Value,
+    (phase, phase_start_step, phase_start_time): (usize, u64, Real),
+    phases_done: &[Value],
+    out: &mut Outputs,
+    wall_time_s: f64,
+) -> Result<(), CliError> {
+    let cp = Checkpoint {
+        format: CHECKPOINT_FORMAT.into(),
+        version: 1,
+        scene: scene.clone(),
+        state: sim.save_state(),
+        phase,
+        phase_start_step,
+        phase_start_time,
+        frames: out.frames.clone(),
+        images: out.images,
+        metrics_rows: out.metrics.len(),
+        walls_rows: out.walls.len(),
+        force_rows: out.force.len(),
+        phases_done: phases_done.to_vec(),
+        wall_time_s,
+    };
+    out.flush()?;
+    let path = out.dir.join(CHECKPOINT_FILE);
+    let text = serde_json::to_string(&cp).map_err(|e| CliError::Other(e.to_string()))?;
+    write_atomic(&path, text.as_bytes()).map_err(|e| io(&path, e))
+}
+
+fn write_force_plot(out: &Outputs, dir: &Path) -> Result<(), CliError> {
+    if out.force.is_empty() {
+        return Ok(());
+    }
+    let mut series: Vec<Series> = Vec::new();
+    for row in out.force.rows() {
+        let (Ok(x), Ok(y)) = (row[3].parse::<f64>(), row[5].parse::<f64>()) else { continue };
+        match series.iter_mut().find(|s| s.name == row[2]) {
+            Some(s) => s.points.push((x, y)),
+            None => series.push(Series { name: row[2].clone(), points: vec![(x, y)] }),
+        }
+    }
+    let svg = svg_plot("Force against wall displacement", "wall displacement (m)", "force on the wall (N)", &series);
+    let path = dir.join("force_displacement.svg");
+    write_atomic(&path, svg.as_bytes()).map_err(|e| io(&path, e))
+}
+
+fn progress_bar(enabled: bool, total: u64, position: u64) -> indicatif::ProgressBar {
+    if !enabled {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::with_draw_target(Some(total), indicatif::ProgressDrawTarget::stderr());
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:30} step {pos}/{len} ({per_sec}, ETA {eta}) {msg}")
+    {
+        bar.set_style(style);
+    }
+    bar.set_position(position);
+    bar
+}
