@@ -52,6 +52,19 @@ pub fn resolve(mut scene: Scene, seed: Option<u64>) -> Scene {
                 r.min_distance = r.min_distance.map(|d| d * s);
                 r.radius = r.radius.map(|x| x * s);
             }
+            Builder::RandomBall(r) => {
+                scale(&mut r.centre);
+                r.radius *= s;
+                r.inner_radius *= s;
+                r.min_distance = r.min_distance.map(|d| d * s);
+                r.particle_radius = r.particle_radius.map(|x| x * s);
+            }
+            Builder::Ring(r) => {
+                scale(&mut r.centre);
+                r.radius *= s;
+                r.spacing = r.spacing.map(|d| d * s);
+                r.particle_radius = r.particle_radius.map(|x| x * s);
+            }
         }
     }
     for w in &mut scene.walls {
@@ -660,14 +673,68 @@ fn particles<const D: usize>(scene: &Scene, kinds: &KindRegistry) -> Result<Vec<
                     Some(d) => d,
                     None => 1.6 * r_kind,
                 };
-                let placed = random_box::<D>(scene.seed, b as u64, min, max, rb.count as usize, d_min).map_err(|placed| {
-                    err(
-                        format!("{path}.count"),
-                        rb.count,
-                        format!("only {placed} particles fit {d_min:e} m apart in the box after many attempts; lower `count` or `min_distance`, or enlarge the box"),
-                    )
-                })?;
+                let placed = random_region::<D>(scene.seed, b as u64, (min, max), |_| true, rb.count as usize, d_min)
+                    .map_err(|placed| too_dense(&path, rb.count, placed, d_min))?;
                 out.extend(placed.into_iter().map(|x| with_options(ParticleSpec::new(kind, x), r, rb.cell)));
+            }
+            Builder::RandomBall(rb) => {
+                let path = format!("builders[{b}].random_ball");
+                let kind = kind_id(kinds, &format!("{path}.kind"), &rb.kind)?;
+                let centre = vector::<D>(&format!("{path}.centre"), &rb.centre)?;
+                let outer = positive(&format!("{path}.radius"), rb.radius)?;
+                if !(rb.inner_radius >= 0.0 && rb.inner_radius < outer) {
+                    return Err(err(format!("{path}.inner_radius"), rb.inner_radius, "must lie in [0, radius)"));
+                }
+                if rb.count == 0 || u64::from(rb.count) > MAX_PARTICLES {
+                    return Err(err(format!("{path}.count"), rb.count, format!("must lie in [1, {MAX_PARTICLES}]")));
+                }
+                let r = radius(format!("{path}.particle_radius"), rb.particle_radius)?;
+                let d_min = min_distance(&path, rb.min_distance, r.unwrap_or(kinds.get(kind).radius))?;
+                let inner = rb.inner_radius;
+                let corner = Vector::<D>::repeat(outer);
+                let inside = |x: &Vector<D>| {
+                    let d = (x - centre).norm();
+                    d <= outer && d >= inner
+                };
+                let placed = random_region::<D>(
+                    scene.seed,
+                    b as u64,
+                    (centre - corner, centre + corner),
+                    inside,
+                    rb.count as usize,
+                    d_min,
+                )
+                .map_err(|placed| too_dense(&path, rb.count, placed, d_min))?;
+                out.extend(placed.into_iter().map(|x| with_options(ParticleSpec::new(kind, x), r, rb.cell)));
+            }
+            Builder::Ring(ring) => {
+                let path = format!("builders[{b}].ring");
+                let kind = kind_id(kinds, &format!("{path}.kind"), &ring.kind)?;
+                let centre = vector::<D>(&format!("{path}.centre"), &ring.centre)?;
+                let big = positive(&format!("{path}.radius"), ring.radius)?;
+                let r = radius(format!("{path}.particle_radius"), ring.particle_radius)?;
+                let spacing = match ring.spacing {
+                    Some(s) => positive(&format!("{path}.spacing"), s)?,
+                    None => 2.0 * r.unwrap_or(kinds.get(kind).radius),
+                };
+                let count = if D == 2 {
+                    (std::f64::consts::TAU * big / spacing).round()
+                } else {
+                    // a hexagonal covering of the sphere: area sqrt(3)/2 s^2 per particle
+                    (4.0 * std::f64::consts::PI * big * big / (0.75f64.sqrt() * spacing * spacing)).round()
+                };
+                if !(count >= 3.0) || count > MAX_PARTICLES as f64 {
+                    return Err(err(
+                        format!("{path}.spacing"),
+                        spacing,
+                        format!("gives {count} particles; need between 3 and {MAX_PARTICLES}"),
+                    ));
+                }
+                out.extend(
+                    sphere_points::<D>(count as usize)
+                        .into_iter()
+                        .map(|u| with_options(ParticleSpec::new(kind, centre + u * big), r, ring.cell)),
+                );
             }
         }
         if out.len() as u64 > MAX_PARTICLES {
@@ -679,6 +746,44 @@ fn particles<const D: usize>(scene: &Scene, kinds: &KindRegistry) -> Result<Vec<
         }
     }
     Ok(out)
+}
+
+fn min_distance(path: &str, given: Option<f64>, particle_radius: Real) -> Result<Real, SceneError> {
+    match given {
+        Some(d) if !(d.is_finite() && d >= 0.0) => {
+            Err(err(format!("{path}.min_distance"), d, "must be finite and >= 0"))
+        }
+        Some(d) => Ok(d),
+        None => Ok(1.6 * particle_radius),
+    }
+}
+
+fn too_dense(path: &str, count: u32, placed: usize, d_min: Real) -> SceneError {
+    err(
+        format!("{path}.count"),
+        count,
+        format!(
+            "only {placed} particles fit {d_min:e} m apart in the region; lower `count` or `min_distance`, or enlarge the region"
+        ),
+    )
+}
+
+/// `n` unit vectors spread evenly: on the circle at equal angles (2D), on the
+/// sphere by the golden-angle spiral (3D).
+fn sphere_points<const D: usize>(n: usize) -> Vec<Vector<D>> {
+    (0..n)
+        .map(|k| {
+            if D == 2 {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                Vector::<D>::from_fn(|d, _| if d == 0 { a.cos() } else { a.sin() })
+            } else {
+                let z = 1.0 - (2.0 * k as f64 + 1.0) / n as f64;
+                let r = (1.0 - z * z).sqrt();
+                let a = std::f64::consts::PI * (3.0 - 5f64.sqrt()) * k as f64;
+                Vector::<D>::from_fn(|d, _| [r * a.cos(), r * a.sin(), z][d])
+            }
+        })
+        .collect()
 }
 
 fn with_options<const D: usize>(mut p: ParticleSpec<D>, radius: Option<Real>, cell: Option<u64>) -> ParticleSpec<D> {
@@ -693,11 +798,11 @@ fn with_options<const D: usize>(mut p: ParticleSpec<D>, radius: Option<Real>, ce
 
 /// Random sequential placement with a minimum distance, on a hash grid; `Err`
 /// with the count placed when 10 000 consecutive draws fail.
-fn random_box<const D: usize>(
+fn random_region<const D: usize>(
     seed: u64,
     stream: u64,
-    min: Vector<D>,
-    max: Vector<D>,
+    (min, max): (Vector<D>, Vector<D>),
+    inside: impl Fn(&Vector<D>) -> bool,
     count: usize,
     d_min: Real,
 ) -> Result<Vec<Vector<D>>, usize> {
@@ -717,8 +822,8 @@ fn random_box<const D: usize>(
     while out.len() < count {
         let x = Vector::<D>::from_fn(|d, _| min[d] + (max[d] - min[d]) * rng.random::<f64>());
         let k = key(&x);
-        let mut free = true;
-        'search: for dx in -1..=1i64 {
+        let mut free = inside(&x);
+        'search: for dx in if free { -1..=1i64 } else { 1..=0 } {
             for dy in -1..=1i64 {
                 for dz in if D == 3 { -1..=1i64 } else { 0..=0 } {
                     if let Some(list) = grid.get(&[k[0] + dx, k[1] + dy, k[2] + dz])

@@ -272,6 +272,60 @@ pub enum Builder {
     Lattice(LatticeBuilder),
     /// Particles at random positions in a box, kept apart by a minimum distance.
     RandomBox(RandomBoxBuilder),
+    /// Particles at random positions in a disc (2D) or ball (3D), or in the
+    /// annulus or shell between two radii.
+    RandomBall(RandomBallBuilder),
+    /// Equally spaced particles on a circle (2D) or sphere (3D): a membrane.
+    Ring(RingBuilder),
+}
+
+/// Random positions in a disc, ball, annulus or spherical shell.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RandomBallBuilder {
+    /// Kind name.
+    pub kind: String,
+    /// Centre, in `length_unit`.
+    pub centre: Vec<f64>,
+    /// Outer radius of the region, in `length_unit`.
+    pub radius: f64,
+    /// Inner radius of the region (0 for a full disc or ball), in `length_unit`.
+    #[serde(default)]
+    pub inner_radius: f64,
+    /// Number of particles.
+    pub count: u32,
+    /// Smallest allowed distance between centres, in `length_unit` (default:
+    /// 1.6 particle radii).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_distance: Option<f64>,
+    /// Particle radius, in `length_unit` (default: the kind's radius).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub particle_radius: Option<f64>,
+    /// The cell the particles belong to.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell: Option<u64>,
+}
+
+/// Equally spaced particles on a circle or sphere.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RingBuilder {
+    /// Kind name.
+    pub kind: String,
+    /// Centre, in `length_unit`.
+    pub centre: Vec<f64>,
+    /// Radius of the circle or sphere, in `length_unit`.
+    pub radius: f64,
+    /// Distance between neighbouring particles, in `length_unit` (default: the
+    /// particle diameter, so that neighbours touch).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spacing: Option<f64>,
+    /// Particle radius, in `length_unit` (default: the kind's radius).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub particle_radius: Option<f64>,
+    /// The cell the particles belong to.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell: Option<u64>,
 }
 
 /// A rectangular lattice.
