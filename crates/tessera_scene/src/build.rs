@@ -823,7 +823,10 @@ fn random_region<const D: usize>(
         let x = Vector::<D>::from_fn(|d, _| min[d] + (max[d] - min[d]) * rng.random::<f64>());
         let k = key(&x);
         let mut free = inside(&x);
-        'search: for dx in if free { -1..=1i64 } else { 1..=0 } {
+        'search: for dx in -1..=1i64 {
+            if !free {
+                break;
+            }
             for dy in -1..=1i64 {
                 for dz in if D == 3 { -1..=1i64 } else { 0..=0 } {
                     if let Some(list) = grid.get(&[k[0] + dx, k[1] + dy, k[2] + dz])
