@@ -33,7 +33,13 @@ pub fn resolve(mut scene: Scene, seed: Option<u64>) -> Scene {
     if s == 1.0 {
         return scene;
     }
-    let scale = |v: &mut Vec<f64>| v.iter_mut().for_each(|c| *c *= s);
+    // a vector of the wrong length is left as written, so that its error shows it
+    let dimension = usize::from(scene.dimension);
+    let scale = |v: &mut Vec<f64>| {
+        if v.len() == dimension {
+            v.iter_mut().for_each(|c| *c *= s);
+        }
+    };
     for p in &mut scene.particles {
         scale(&mut p.position);
         p.velocity.iter_mut().for_each(scale);

@@ -1,0 +1,211 @@
+//! `tessera run` end to end: the run directory's files, read back by VTK's own
+//! reader; resume after an interruption equal to the uninterrupted run, bit for
+//! bit; exit codes of the binary.
+
+mod common;
+
+use std::{
+    path::Path,
+    process::Command,
+    sync::atomic::{AtomicBool, Ordering},
+};
+
+use serde_json::Value;
+use tessera_cli::{RunOptions, run};
+
+use common::{SMALL_SCENE, write_scene};
+
+fn options(scene: &Path, out: &Path) -> RunOptions {
+    RunOptions {
+        scene: scene.to_path_buf(),
+        out: out.to_path_buf(),
+        threads: 2,
+        seed: None,
+        sets: Vec::new(),
+        resume: None,
+        progress: false,
+    }
+}
+
+fn summary(dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn run_directory_is_complete_and_vtk_reads_its_frames() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = write_scene(tmp.path(), "small.json", SMALL_SCENE);
+    let out = tmp.path().join("run");
+    run(&options(&scene, &out), &AtomicBool::new(false)).unwrap();
+    for file in [
+        "scene.resolved.json",
+        "provenance.json",
+        "summary.json",
+        "frames.pvd",
+        "metrics.csv",
+        "walls.csv",
+        "force_displacement.csv",
+        "force_displacement.svg",
+        "final.png",
+        "images/000000.png",
+        "checkpoint.json",
+        "frames/000000.vtp",
+    ] {
+        assert!(out.join(file).is_file(), "{file} is missing");
+    }
+    let s = summary(&out);
+    assert_eq!(s["status"], "done");
+    assert_eq!(s["particles"]["total"], 65);
+    assert_eq!(s["particles"]["by_kind"]["C"], 65);
+    for key in ["steps", "dt_s", "sim_time_s", "wall_time_s"] {
+        assert!(s[key].as_f64().is_some_and(|v| v > 0.0), "summary.{key}");
+    }
+    assert!(s["metrics"]["wall.plate.strain"].as_f64().is_some_and(|e| (0.1..0.101).contains(&e)));
+    let resolved: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("scene.resolved.json")).unwrap()).unwrap();
+    assert_eq!(resolved["length_unit"], "m", "the resolved scene is in SI");
+
+    // VTK's reader finds what we wrote
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/read_frames.py");
+    let py = Command::new("python3").arg(&script).arg(&out).output().expect("python3 must be installed");
+    assert!(
+        py.status.success(),
+        "VTK reader failed (is the `vtk` Python package installed?): {}",
+        String::from_utf8_lossy(&py.stderr)
+    );
+    let vtk: Vec<Value> = serde_json::from_slice(&py.stdout).unwrap();
+    assert_eq!(vtk.len(), s["frames"].as_u64().unwrap() as usize);
+    let pvd = std::fs::read_to_string(out.join("frames.pvd")).unwrap();
+    for (k, frame) in vtk.iter().enumerate() {
+        let ours =
+            tessera_io::read_vtp(&std::fs::read_to_string(out.join(format!("frames/{k:06}.vtp"))).unwrap()).unwrap();
+        assert_eq!(frame["points"], 65);
+        assert_eq!(frame["verts"], 65);
+        let ids: Vec<u64> = frame["id"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+        assert_eq!(ids, ours.id);
+        // sums of f64 in another order: agreement to 1e-12 relative
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1e-300);
+        assert!(close(frame["radius_sum"].as_f64().unwrap(), ours.radius.iter().sum()));
+        assert!(close(frame["x_sum"].as_f64().unwrap(), ours.position.iter().map(|p| p[0]).sum()));
+        assert!(close(frame["y_sum"].as_f64().unwrap(), ours.position.iter().map(|p| p[1]).sum()));
+        for name in ["id", "kind", "cell_id", "radius", "velocity", "force", "contact_force"] {
+            assert!(frame["arrays"].as_array().unwrap().iter().any(|a| a == name), "frame {k}: no {name}");
+        }
+        assert!(pvd.contains(&format!("file=\"frames/{k:06}.vtp\"")));
+    }
+}
+
+fn read(dir: &Path, file: &str) -> Vec<u8> {
+    std::fs::read(dir.join(file)).unwrap_or_else(|e| panic!("{file}: {e}"))
+}
+
+#[test]
+fn resume_after_interruption_equals_the_uninterrupted_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = write_scene(tmp.path(), "small.json", SMALL_SCENE);
+    let whole = tmp.path().join("whole");
+    run(&options(&scene, &whole), &AtomicBool::new(false)).unwrap();
+
+    // interrupt as soon as the first interval checkpoint exists
+    let parted = tmp.path().join("parted");
+    let flag = AtomicBool::new(false);
+    let error = std::thread::scope(|s| {
+        s.spawn(|| {
+            while !parted.join("checkpoint.json").exists() {
+                std::thread::yield_now();
+            }
+            flag.store(true, Ordering::SeqCst);
+        });
+        run(&options(&scene, &parted), &flag).expect_err("the run is interrupted")
+    });
+    assert_eq!(error.exit_code(), 1);
+    let stopped = summary(&parted);
+    assert_eq!(stopped["status"], "interrupted");
+    assert!(stopped["steps"].as_u64().unwrap() >= 300);
+
+    let mut again = options(&scene, &parted);
+    again.resume = Some(parted.clone());
+    again.threads = 1;
+    run(&again, &AtomicBool::new(false)).unwrap();
+    let (a, b) = (summary(&whole), summary(&parted));
+    for key in ["status", "steps", "sim_time_s", "metrics", "phases", "frames", "particles", "neighbour_rebuilds"] {
+        assert_eq!(a[key], b[key], "summary.{key}");
+    }
+    for file in ["metrics.csv", "walls.csv", "force_displacement.csv", "frames.pvd", "final.png"] {
+        assert!(read(&whole, file) == read(&parted, file), "{file} differs after resume");
+    }
+    let frames = a["frames"].as_u64().unwrap();
+    for k in 0..frames {
+        let f = format!("frames/{k:06}.vtp");
+        assert!(read(&whole, &f) == read(&parted, &f), "{f} differs after resume");
+    }
+}
+
+#[test]
+fn nothing_is_overwritten_and_bad_resumes_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = write_scene(tmp.path(), "small.json", SMALL_SCENE);
+    let out = tmp.path().join("run");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let e = run(&options(&scene, &out), &AtomicBool::new(false)).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(e.to_string().contains("not empty"), "{e}");
+    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+
+    let mut o = options(&scene, &tmp.path().join("fresh"));
+    o.resume = Some(tmp.path().join("nowhere"));
+    assert_eq!(run(&o, &AtomicBool::new(false)).unwrap_err().exit_code(), 2);
+}
+
+fn tessera(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_tessera")).args(args).output().unwrap()
+}
+
+#[test]
+fn binary_exit_codes_and_messages() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = write_scene(tmp.path(), "small.json", SMALL_SCENE);
+    let s = scene.to_str().unwrap();
+
+    let ok = tessera(&["check", s]);
+    assert_eq!(ok.status.code(), Some(0));
+    let report = String::from_utf8_lossy(&ok.stdout);
+    for needle in
+        ["particles: 65", "critical dt:", "chosen dt:", "expected steps:", "neighbour entries:", "memory estimate:"]
+    {
+        assert!(report.contains(needle), "check report lacks `{needle}`:\n{report}");
+    }
+
+    let bad = tessera(&["check", s, "--set", "walls[1].velocity=[0,0,1]"]);
+    assert_eq!(bad.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(stderr.trim(), "error: walls[1].velocity: expected 2 components in a 2D scene, got [0.0,0.0,1.0]");
+
+    // a guard no step can pass: the run halts with the typed message, exit 3
+    let out = tmp.path().join("unstable");
+    let unstable = tessera(&["run", s, "--out", out.to_str().unwrap(), "--set", "numerics.max_step_fraction=1e-12"]);
+    assert_eq!(unstable.status.code(), Some(3));
+    let stderr = String::from_utf8_lossy(&unstable.stderr);
+    assert!(stderr.contains("step 0") && stderr.contains("particle"), "{stderr}");
+    let sum = summary(&out);
+    assert_eq!(sum["status"], "unstable");
+    assert!(sum["error"]["limit"].as_f64().is_some());
+    for file in ["metrics.csv", "walls.csv"] {
+        let text = std::fs::read_to_string(out.join(file)).unwrap();
+        assert!(!text.to_lowercase().contains("nan"), "{file} holds NaN");
+    }
+
+    let schema = tessera(&["schema"]);
+    assert_eq!(schema.status.code(), Some(0));
+    let v: Value = serde_json::from_slice(&schema.stdout).unwrap();
+    assert!(v["properties"]["protocol"].is_object() && v["properties"]["walls"].is_object());
+
+    assert_eq!(tessera(&["run"]).status.code(), Some(2), "a missing argument is bad input");
+    let png = tmp.path().join("frame.png");
+    let frame = out.join("frames/000000.vtp");
+    let render =
+        tessera(&["render", frame.to_str().unwrap(), "--out", png.to_str().unwrap(), "--colour-by", "contact-force"]);
+    assert_eq!(render.status.code(), Some(0), "{}", String::from_utf8_lossy(&render.stderr));
+    assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
+}
