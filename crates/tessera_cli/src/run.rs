@@ -437,6 +437,7 @@ fn run_in<const D: usize>(
         expected_steps(&plan, &scene_walls(&sim, scene), dt).iter().fold(0u64, |a, &b| a.saturating_add(b));
     let bar = progress_bar(options.progress, expected, sim.clock().step);
     let mut failure: Option<SimError> = None;
+    let (mut last_log, first_step) = (Instant::now(), sim.clock().step);
     let mut interrupted = false;
 
     'phases: while phase_index < plan.phases.len() {
@@ -449,6 +450,7 @@ fn run_in<const D: usize>(
             phase_start_time = sim.clock().time;
         }
         resumed_mid_phase = false;
+        tracing::info!(phase = %phase.name, step = sim.clock().step, time_s = sim.clock().time, "phase starts");
         let stopped_by = loop {
             let clock = sim.clock();
             if let Some(s) = phase.stop.steps
@@ -504,6 +506,17 @@ fn run_in<const D: usize>(
             if clock.step.is_multiple_of(64) {
                 bar.set_position(clock.step);
                 bar.set_message(format!("t = {:.4e} s, phase {}", clock.time, phase.name));
+                if last_log.elapsed().as_secs_f64() > 10.0 {
+                    last_log = Instant::now();
+                    let rate = (clock.step - first_step) as f64 / started.elapsed().as_secs_f64().max(1e-9);
+                    tracing::info!(
+                        step = clock.step,
+                        time_s = clock.time,
+                        steps_per_s = rate,
+                        expected_steps = expected,
+                        "progress"
+                    );
+                }
             }
         };
         let clock = sim.clock();

@@ -209,3 +209,60 @@ fn binary_exit_codes_and_messages() {
     assert_eq!(render.status.code(), Some(0), "{}", String::from_utf8_lossy(&render.stderr));
     assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
 }
+
+#[test]
+fn a_3d_scene_runs_and_is_pictured_in_two_panels() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = r#"{
+      "version": 1, "dimension": 3, "length_unit": "um", "seed": 2,
+      "kinds": {"materials": ["table4_round_E1.5kPa"], "set": {"M": {"youngs_modulus": 1e7}}},
+      "law": {"attraction_units": "si_without_radius"},
+      "builders": [
+        {"ring": {"kind": "M", "centre": [0, 0, 0], "radius": 1.5, "cell": 1}},
+        {"random_ball": {"kind": "C", "centre": [0, 0, 0], "radius": 1.2, "count": 40, "cell": 1}}
+      ],
+      "walls": [{"name": "floor", "normal": [0, 1, 0], "point": [0, -1.7, 0]}],
+      "protocol": [{"name": "relax", "stop": {"steps": 100}}],
+      "outputs": {"frames": {"steps": 50}, "images": {"width_px": 400}}
+    }"#;
+    let scene = write_scene(tmp.path(), "ball.json", text);
+    let out = tmp.path().join("run");
+    run(&options(&scene, &out), &AtomicBool::new(false)).unwrap();
+    let s = summary(&out);
+    assert_eq!(s["status"], "done");
+    // a ring of 1.5 um radius at the membrane diameter: 4 pi r^2 / (sqrt(3)/2 d^2) = 363 particles
+    assert_eq!(s["particles"]["by_kind"]["M"], 363);
+    let frame = tessera_io::read_vtp(&std::fs::read_to_string(out.join("frames/000002.vtp")).unwrap()).unwrap();
+    assert!(frame.position.iter().any(|p| p[2].abs() > 1e-7), "3D frames carry z");
+    let png = std::fs::read(out.join("final.png")).unwrap();
+    // PNG header: width at bytes 16..20
+    assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), 400);
+}
+
+#[test]
+fn ctrl_c_checkpoints_and_exits_with_code_1() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = write_scene(tmp.path(), "small.json", SMALL_SCENE);
+    let out = tmp.path().join("run");
+    let child = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            "protocol[0].stop.steps=1000000",
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    while !out.join("checkpoint.json").exists() {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let result = child.wait_with_output().unwrap();
+    assert_eq!(result.status.code(), Some(1), "{}", String::from_utf8_lossy(&result.stderr));
+    assert!(String::from_utf8_lossy(&result.stderr).contains("--resume"));
+    assert_eq!(summary(&out)["status"], "interrupted");
+}
