@@ -20,6 +20,8 @@
 //! assert!((x[1] - x[0]).norm() < 0.5 * MICROMETRE); // F^a pulls the pair into contact
 //! ```
 
+/// The ECS the engine runs on, for rules written as systems (same version as the engine's).
+pub use bevy_ecs as ecs;
 pub use tessera_core as core;
 pub use tessera_integrate as integrate;
 pub use tessera_mechanics as mechanics;

@@ -15,4 +15,5 @@ mod hertz_collision;
 mod neighbours;
 mod oscillator;
 mod pair_law;
+mod structure;
 mod walls;

@@ -22,6 +22,7 @@ use crate::{
     Sim, TesseraSet,
     resources::{Clock, Halt, Model, Neighbourhood, Packed, Settings, WallSet},
     schedule::step_schedule,
+    structure::{self, Edits, NextParticleId},
     systems,
 };
 
@@ -474,6 +475,8 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         });
         world.insert_resource(Clock::default());
         world.insert_resource(Halt::default());
+        world.insert_resource(Edits::<D>::default());
+        world.insert_resource(NextParticleId(self.particles.len() as u64));
         world.insert_resource(settings);
         world.insert_resource(model);
 
@@ -526,6 +529,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
 
         let mut schedule = step_schedule();
         schedule.add_systems((
+            structure::apply_edits::<L, D>.in_set(TesseraSet::Structure),
             systems::pack::<D>.in_set(TesseraSet::Pack),
             systems::neighbours::<L, D>.in_set(TesseraSet::Neighbours),
             systems::forces::<L, D>.in_set(TesseraSet::Forces),

@@ -24,6 +24,7 @@ mod resources;
 mod schedule;
 mod sim;
 mod state;
+mod structure;
 mod systems;
 
 pub use builder::{BuildError, ParticleSpec, Plugin, SimBuilder, TimeStep, TimeStepPolicy};
@@ -31,3 +32,4 @@ pub use resources::{Clock, Halt, Model, Packed, Settings, WallSet};
 pub use schedule::TesseraSet;
 pub use sim::{ForceBreakdown, ParticleSnapshot, Sim, SimError};
 pub use state::{RestoreError, SavedParticle, SimState};
+pub use structure::{Edit, Edits, NextParticleId};

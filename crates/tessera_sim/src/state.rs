@@ -18,6 +18,7 @@ use tessera_mechanics::{PairLaw, Wall};
 use crate::{
     resources::{Clock, Model, Neighbourhood, Packed, Settings, WallSet},
     sim::Sim,
+    structure::NextParticleId,
     systems::build_list,
 };
 
@@ -56,6 +57,8 @@ pub struct SimState<const D: usize> {
     pub first_step: bool,
     /// Neighbour-list rebuilds so far.
     pub rebuilds: u64,
+    /// The id the next spawned particle gets.
+    pub next_id: u64,
     /// The walls, with their current motion.
     pub walls: Vec<Wall<D>>,
     /// The particles, in packed slot order.
@@ -131,6 +134,7 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
             dt: world.resource::<Settings>().dt,
             first_step: packed.first_step,
             rebuilds: hood.rebuilds,
+            next_id: world.resource::<NextParticleId>().0,
             walls: world.resource::<WallSet<D>>().walls.clone(),
             particles,
         }
@@ -188,6 +192,7 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         }
         world.insert_resource(packed);
         world.insert_resource(Clock { step: state.step, time: state.time });
+        world.insert_resource(NextParticleId(state.next_id));
         world.resource_mut::<Settings>().dt = state.dt;
         let mut walls = world.resource_mut::<WallSet<D>>();
         walls.walls = state.walls.clone();
