@@ -8,8 +8,7 @@ use bevy_ecs::{
 };
 use serde::{Deserialize, Serialize};
 use tessera_core::{
-    CellId, CellMember, ContactForce, Force, Kind, KindId, KindRegistry, ParameterError, Particle, ParticleId,
-    Position, Radius, Real, Vector, Velocity, math::assert_supported_dimension,
+    CellId, KindId, KindRegistry, ParameterError, ParticleId, Real, Vector, math::assert_supported_dimension,
 };
 use tessera_integrate::{Guard, Integrator, KindMotion};
 use tessera_mechanics::{
@@ -440,20 +439,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         };
         for (n, p) in self.particles.iter().enumerate() {
             let radius = p.radius.unwrap_or(model.kinds.get(p.kind).radius);
-            let mut e = world.spawn((
-                Particle(ParticleId(n as u64)),
-                Kind(p.kind),
-                Position(p.position),
-                Velocity(p.velocity),
-                Radius(radius),
-                Force(Vector::<D>::zeros()),
-            ));
-            if let Some(cell) = p.cell {
-                e.insert(CellMember(cell));
-            }
-            if self.track_contact {
-                e.insert(ContactForce(0.0));
-            }
+            structure::spawn_particle(&mut world, ParticleId(n as u64), p, radius, self.track_contact);
         }
         let pair_type = pair_type_critical_step(
             &model.law,

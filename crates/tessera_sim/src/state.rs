@@ -9,16 +9,14 @@
 
 use bevy_ecs::entity::Entity;
 use serde::{Deserialize, Serialize};
-use tessera_core::{
-    CellId, CellMember, ContactForce, Force, Kind, KindId, PackSlot, Particle, ParticleId, Position, Radius, Real,
-    Vector,
-};
+use tessera_core::{CellId, KindId, PackSlot, Particle, ParticleId, Real, Vector};
 use tessera_mechanics::{PairLaw, Wall};
 
 use crate::{
+    builder::ParticleSpec,
     resources::{Clock, Model, Neighbourhood, Packed, Settings, WallSet},
     sim::Sim,
-    structure::NextParticleId,
+    structure::{NextParticleId, spawn_particle},
     systems::build_list,
 };
 
@@ -159,21 +157,15 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         }
         let mut packed = Packed::<D> { first_step: state.first_step, ..Default::default() };
         for (slot, p) in state.particles.iter().enumerate() {
-            let mut e = world.spawn((
-                Particle(ParticleId(p.id)),
-                Kind(KindId(p.kind)),
-                Position(p.position),
-                tessera_core::Velocity(p.velocity),
-                Radius(p.radius),
-                Force(Vector::<D>::zeros()),
-                PackSlot(slot as u32),
-            ));
-            if let Some(cell) = p.cell {
-                e.insert(CellMember(CellId(cell)));
-            }
-            if track_contact {
-                e.insert(ContactForce(0.0));
-            }
+            let spec = ParticleSpec {
+                kind: KindId(p.kind),
+                position: p.position,
+                velocity: p.velocity,
+                radius: Some(p.radius),
+                cell: p.cell.map(CellId),
+            };
+            let mut e = spawn_particle(world, ParticleId(p.id), &spec, p.radius, track_contact);
+            e.insert(PackSlot(slot as u32));
             packed.entity.push(e.id());
             packed.id.push(p.id);
             packed.kind.push(p.kind);

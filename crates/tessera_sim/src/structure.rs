@@ -13,7 +13,7 @@ use std::collections::HashMap;
 use bevy_ecs::{
     entity::Entity,
     resource::Resource,
-    system::{Commands, Query, Res, ResMut},
+    world::{EntityWorldMut, World},
 };
 use tessera_core::{
     CellMember, ContactForce, Force, Kind, KindId, Particle, ParticleId, Position, Radius, Real, Vector, Velocity,
@@ -105,28 +105,49 @@ impl<const D: usize> Edits<D> {
 #[derive(Resource, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct NextParticleId(pub u64);
 
+/// Spawns a particle entity: identity, kind, mechanics, and the cell
+/// membership and contact-force tracking when they apply.
+pub(crate) fn spawn_particle<'w, const D: usize>(
+    world: &'w mut World,
+    id: ParticleId,
+    spec: &ParticleSpec<D>,
+    radius: Real,
+    track_contact: bool,
+) -> EntityWorldMut<'w> {
+    let mut e = world.spawn((
+        Particle(id),
+        Kind(spec.kind),
+        Position(spec.position),
+        Velocity(spec.velocity),
+        Radius(radius),
+        Force(Vector::<D>::zeros()),
+    ));
+    if let Some(cell) = spec.cell {
+        e.insert(CellMember(cell));
+    }
+    if track_contact {
+        e.insert(ContactForce(0.0));
+    }
+    e
+}
+
 /// Applies the step's edits in requester order. Invalid edits (an unknown
 /// kind, a radius that is not positive, an id that does not exist) are skipped
 /// with a warning: they are a rule's bug, and skipping keeps the run valid.
-pub(crate) fn apply_edits<L: PairLaw, const D: usize>(
-    mut edits: ResMut<Edits<D>>,
-    mut next: ResMut<NextParticleId>,
-    mut packed: ResMut<Packed<D>>,
-    mut model: ResMut<Model<L>>,
-    settings: Res<Settings>,
-    mut particles: Query<(Entity, &Particle, &mut Kind, &mut Radius)>,
-    mut commands: Commands,
-) {
-    if edits.pending.is_empty() {
+pub(crate) fn apply_edits<L: PairLaw, const D: usize>(world: &mut World) {
+    if world.resource::<Edits<D>>().pending.is_empty() {
         return;
     }
-    let mut pending = std::mem::take(&mut edits.pending);
+    let mut pending = std::mem::take(&mut world.resource_mut::<Edits<D>>().pending);
     pending.sort_by_key(|(requester, _)| *requester);
-    let index: HashMap<ParticleId, Entity> = particles.iter().map(|(e, p, ..)| (p.0, e)).collect();
+    let index: HashMap<ParticleId, Entity> =
+        world.query::<(Entity, &Particle)>().iter(world).map(|(e, p)| (p.0, e)).collect();
+    let track_contact = world.resource::<Settings>().track_contact;
+    let mut changed = false;
     for (requester, edit) in pending {
         match edit {
             Edit::Spawn(p) => {
-                let Some(kind) = model.kinds.try_get(p.kind) else {
+                let Some(kind) = world.resource::<Model<L>>().kinds.try_get(p.kind) else {
                     tracing::warn!(?requester, kind = p.kind.0, "spawn of an unknown kind skipped");
                     continue;
                 };
@@ -137,46 +158,36 @@ pub(crate) fn apply_edits<L: PairLaw, const D: usize>(
                     continue;
                 }
                 // a kind new to the scene may bring the drag pass with it
-                model.drag |= drag;
-                let id = ParticleId(next.0);
-                next.0 += 1;
-                let mut e = commands.spawn((
-                    Particle(id),
-                    Kind(p.kind),
-                    Position(p.position),
-                    Velocity(p.velocity),
-                    Radius(radius),
-                    Force(Vector::<D>::zeros()),
-                ));
-                if let Some(cell) = p.cell {
-                    e.insert(CellMember(cell));
-                }
-                if settings.track_contact {
-                    e.insert(ContactForce(0.0));
-                }
-                packed.layout_dirty = true;
+                world.resource_mut::<Model<L>>().drag |= drag;
+                let id = {
+                    let mut next = world.resource_mut::<NextParticleId>();
+                    next.0 += 1;
+                    ParticleId(next.0 - 1)
+                };
+                spawn_particle(world, id, &p, radius, track_contact);
+                changed = true;
             }
             Edit::Despawn(id) => match index.get(&id) {
-                Some(&e) => {
-                    commands.entity(e).despawn();
-                    packed.layout_dirty = true;
-                }
-                None => tracing::warn!(?id, "despawn of an unknown particle skipped"),
+                Some(&e) if world.despawn(e) => changed = true,
+                _ => tracing::warn!(?id, "despawn of an unknown particle skipped"),
             },
             Edit::SetKind(id, kind) => {
-                let drag = model.kinds.try_get(kind).map(|k| k.drag > 0.0);
-                match (index.get(&id).and_then(|&e| particles.get_mut(e).ok()), drag) {
-                    (Some((_, _, mut k, _)), Some(drag)) => {
+                let drag = world.resource::<Model<L>>().kinds.try_get(kind).map(|k| k.drag > 0.0);
+                match (index.get(&id).and_then(|&e| world.get_mut::<Kind>(e)), drag) {
+                    (Some(mut k), Some(drag)) => {
                         k.0 = kind;
-                        model.drag |= drag;
+                        world.resource_mut::<Model<L>>().drag |= drag;
                     }
                     _ => tracing::warn!(?id, kind = kind.0, "kind change skipped (unknown particle or kind)"),
                 }
             }
-            Edit::SetRadius(id, radius) => match index.get(&id).and_then(|&e| particles.get_mut(e).ok()) {
-                Some((_, _, _, mut r)) if radius.is_finite() && radius > 0.0 => r.0 = radius,
+            Edit::SetRadius(id, radius) => match index.get(&id).and_then(|&e| world.get_mut::<Radius>(e)) {
+                Some(mut r) if radius.is_finite() && radius > 0.0 => r.0 = radius,
                 _ => tracing::warn!(?id, radius, "radius change skipped (unknown particle or radius)"),
             },
         }
+    }
+    if changed {
+        world.resource_mut::<Packed<D>>().layout_dirty = true;
     }
 }
