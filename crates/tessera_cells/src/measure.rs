@@ -323,7 +323,8 @@ mod tests {
         let cell = vec![Some(1); x.len()];
         let view = ParticleView { position: &x, radius: &radius, kind: &kind, cell: &cell };
         // a floor touching the bottom of the membrane
-        let floor = Basement { walls: vec![(Vector::<2>::new(0.0, -5.15), Vector::<2>::new(0.0, 1.0))], particles: vec![] };
+        let floor =
+            Basement { walls: vec![(Vector::<2>::new(0.0, -5.15), Vector::<2>::new(0.0, 1.0))], particles: vec![] };
         let cells = measure(&view, &anatomy, &floor, 2);
         assert_eq!(cells.len(), 1);
         assert_eq!(cells[0].seepage, 2);

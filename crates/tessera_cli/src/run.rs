@@ -71,6 +71,7 @@ struct Checkpoint<const D: usize> {
     metrics_rows: usize,
     walls_rows: usize,
     force_rows: usize,
+    cells_rows: usize,
     phases_done: Vec<Value>,
     wall_time_s: f64,
 }
@@ -87,6 +88,9 @@ const METRICS_HEADER: &[&str] = &[
     "max_contact_force_N",
     "neighbour_entries",
     "neighbour_rebuilds",
+    "cells",
+    "seepage",
+    "aspect_ratio_max",
 ];
 const WALLS_HEADER: &[&str] = &[
     "time_s",
@@ -169,6 +173,7 @@ struct Outputs<'a> {
     metrics: Table,
     walls: Table,
     force: Table,
+    cells: Table,
     frames: Vec<(Real, String)>,
     images: u64,
     last_flush: Instant,
@@ -176,9 +181,13 @@ struct Outputs<'a> {
 
 impl Outputs<'_> {
     fn flush(&mut self) -> Result<(), CliError> {
-        for (table, name) in
-            [(&self.metrics, "metrics.csv"), (&self.walls, "walls.csv"), (&self.force, "force_displacement.csv")]
-        {
+        let tables = [
+            (&self.metrics, "metrics.csv"),
+            (&self.walls, "walls.csv"),
+            (&self.force, "force_displacement.csv"),
+            (&self.cells, "cells.csv"),
+        ];
+        for (table, name) in tables {
             let path = self.dir.join(name);
             table.write(&path).map_err(|e| io(&path, e))?;
         }
@@ -243,8 +252,17 @@ fn record_rows<const D: usize>(
     row.extend(metrics.iter().map(|(_, v)| num(*v)));
     row.push(sim.neighbour_entries().to_string());
     row.push(sim.neighbour_rebuilds().to_string());
+    let cells = observe::cells(sim, &frame);
+    let seepage: usize = cells.iter().map(|c| c.seepage).sum();
+    let aspect = cells.iter().map(|c| c.aspect_ratio).fold(0.0, Real::max);
+    row.extend([cells.len().to_string(), seepage.to_string(), num(aspect)]);
     out.metrics.push(row);
     let mut finals: Vec<(String, f64)> = metrics.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+    finals.extend([
+        ("cells".to_string(), cells.len() as f64),
+        ("seepage".to_string(), seepage as f64),
+        ("aspect_ratio_max".to_string(), aspect),
+    ]);
     let reactions = sim.wall_reactions().to_vec();
     for (i, info) in walls.iter().enumerate() {
         let w = &sim.walls()[i];
@@ -289,8 +307,31 @@ fn record_rows<const D: usize>(
     finals
 }
 
+/// The header of `cells.csv`: counts by kind, then the measurements.
+fn cells_header<const D: usize>(sim: &Sim<D, PaperLaw>) -> Vec<String> {
+    let mut h: Vec<String> = ["time_s", "step", "cell"].map(String::from).to_vec();
+    h.extend(sim.kinds().iter().map(|(_, k)| format!("n_{}", k.name)));
+    h.extend(["centroid_x_m", "centroid_y_m", "centroid_z_m"].map(String::from));
+    let (size, contact) = if D == 2 { ("area_m2", "bm_contact_length_m") } else { ("volume_m3", "bm_contact_area_m2") };
+    h.extend([size, "aspect_ratio", "height_m", contact, "seepage"].map(String::from));
+    h
+}
+
+fn record_cells<const D: usize>(sim: &Sim<D, PaperLaw>, frame: &tessera_io::Frame, out: &mut Outputs) {
+    let clock = sim.clock();
+    let kinds = sim.kinds().len();
+    for c in observe::cells(sim, frame) {
+        let mut row = vec![num(clock.time), clock.step.to_string(), c.cell.to_string()];
+        row.extend((0..kinds).map(|k| c.count.get(&tessera_core::KindId(k as u16)).copied().unwrap_or(0).to_string()));
+        row.extend((0..3).map(|d| num(if d < D { c.centroid[d] } else { 0.0 })));
+        row.extend([num(c.size), num(c.aspect_ratio), num(c.height), num(c.basement_contact), c.seepage.to_string()]);
+        out.cells.push(row);
+    }
+}
+
 fn write_frame<const D: usize>(sim: &mut Sim<D, PaperLaw>, out: &mut Outputs) -> Result<(), CliError> {
     let frame = observe::frame(sim);
+    record_cells(sim, &frame, out);
     let name = format!("frames/{:06}.vtp", out.frames.len());
     let path = out.dir.join(&name);
     write_atomic(&path, tessera_io::vtp(&frame).as_bytes()).map_err(|e| io(&path, e))?;
@@ -388,11 +429,13 @@ fn run_in<const D: usize>(
         .map_err(|e| io(&provenance_path, e))?;
 
     let walls = wall_infos(&sim, &plan);
+    let cells_header = cells_header(&sim);
     let mut out = Outputs {
         dir,
         metrics: Table::new(METRICS_HEADER),
         walls: Table::new(WALLS_HEADER),
         force: Table::new(FORCE_HEADER),
+        cells: Table::new(&cells_header.iter().map(String::as_str).collect::<Vec<_>>()),
         frames: Vec::new(),
         images: 0,
         last_flush: Instant::now(),
@@ -418,6 +461,8 @@ fn run_in<const D: usize>(
         out.metrics = read("metrics.csv", METRICS_HEADER, cp.metrics_rows)?;
         out.walls = read("walls.csv", WALLS_HEADER, cp.walls_rows)?;
         out.force = read("force_displacement.csv", FORCE_HEADER, cp.force_rows)?;
+        let header: Vec<&str> = cells_header.iter().map(String::as_str).collect();
+        out.cells = read("cells.csv", &header, cp.cells_rows)?;
         out.frames = cp.frames.clone();
         out.images = cp.images;
         (phase_index, phase_start_step, phase_start_time) = (cp.phase, cp.phase_start_step, cp.phase_start_time);
@@ -657,6 +702,7 @@ fn write_checkpoint<const D: usize>(
         metrics_rows: out.metrics.len(),
         walls_rows: out.walls.len(),
         force_rows: out.force.len(),
+        cells_rows: out.cells.len(),
         phases_done: phases_done.to_vec(),
         wall_time_s,
     };

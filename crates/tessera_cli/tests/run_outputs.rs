@@ -46,6 +46,7 @@ fn run_directory_is_complete_and_vtk_reads_its_frames() {
         "walls.csv",
         "force_displacement.csv",
         "force_displacement.svg",
+        "cells.csv",
         "final.png",
         "images/000000.png",
         "checkpoint.json",
@@ -61,6 +62,33 @@ fn run_directory_is_complete_and_vtk_reads_its_frames() {
         assert!(s[key].as_f64().is_some_and(|v| v > 0.0), "summary.{key}");
     }
     assert!(s["metrics"]["wall.plate.strain"].as_f64().is_some_and(|e| (0.1..0.101).contains(&e)));
+    // one cell (the lattice's), no membrane: nothing can seep
+    assert_eq!((s["metrics"]["cells"].as_f64(), s["metrics"]["seepage"].as_f64()), (Some(1.0), Some(0.0)));
+    let cells = tessera_io::Table::read(
+        &out.join("cells.csv"),
+        &[
+            "time_s",
+            "step",
+            "cell",
+            "n_M",
+            "n_C",
+            "n_NM",
+            "n_N",
+            "n_P",
+            "n_BM",
+            "centroid_x_m",
+            "centroid_y_m",
+            "centroid_z_m",
+            "area_m2",
+            "aspect_ratio",
+            "height_m",
+            "bm_contact_length_m",
+            "seepage",
+        ],
+    )
+    .unwrap();
+    assert_eq!(cells.len() as u64, s["frames"].as_u64().unwrap(), "one row per cell and frame");
+    assert!(cells.rows().iter().all(|r| r[4] == "64"), "the lattice's 64 C (the 65th particle is in no cell)");
     let resolved: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("scene.resolved.json")).unwrap()).unwrap();
     assert_eq!(resolved["length_unit"], "m", "the resolved scene is in SI");
