@@ -22,9 +22,11 @@
 
 /// The ECS the engine runs on, for rules written as systems (same version as the engine's).
 pub use bevy_ecs as ecs;
+pub use tessera_cells as cells;
 pub use tessera_core as core;
 pub use tessera_integrate as integrate;
 pub use tessera_mechanics as mechanics;
+pub use tessera_scene as scene;
 pub use tessera_sim as sim;
 pub use tessera_spatial as spatial;
 

@@ -73,6 +73,11 @@ pub struct CellMeasure<const D: usize> {
     pub basement_contact: Real,
     /// Compartment particles outside their membrane.
     pub seepage: usize,
+    /// Mean distance between neighbouring membrane particles, m (2D: perimeter
+    /// over count; 3D: the spacing of a hexagonal covering of the membrane's
+    /// sphere); 0 without a membrane. Over twice the membrane radius, the
+    /// membrane is stretched: its tension.
+    pub membrane_spacing: Real,
 }
 
 /// An outline of one membrane, for inside tests and sizes.
@@ -264,6 +269,9 @@ pub fn measure<const D: usize>(
                 height: hi - lo,
                 basement_contact: outer.as_ref().map_or(0.0, |o| touching as Real * o.share()),
                 seepage,
+                membrane_spacing: outer
+                    .as_ref()
+                    .map_or(0.0, |o| if D == 2 { o.share() } else { (o.share() / 0.75f64.sqrt()).sqrt() }),
             }
         })
         .collect()
@@ -328,6 +336,7 @@ mod tests {
         let cells = measure(&view, &anatomy, &floor, 2);
         assert_eq!(cells.len(), 1);
         assert_eq!(cells[0].seepage, 2);
+        assert!((cells[0].membrane_spacing - 2.0 * 5.0 * (std::f64::consts::PI / 60.0).sin()).abs() < 1e-12);
         assert_eq!(cells[0].count[&m], 60);
         assert!((cells[0].aspect_ratio - 1.0).abs() < 1e-9);
         assert!((cells[0].height - 10.2).abs() < 1e-9, "{}", cells[0].height);

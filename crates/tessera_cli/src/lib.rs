@@ -7,11 +7,13 @@
 mod check;
 mod error;
 mod observe;
+mod registry;
 mod render;
 mod run;
 mod scene_io;
 
 pub use check::check;
 pub use error::CliError;
+pub use registry::rules;
 pub use render::render;
 pub use run::{RunOptions, RunReport, run};

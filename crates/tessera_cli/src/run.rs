@@ -401,7 +401,7 @@ fn run_in<const D: usize>(
             Some(cp)
         }
     };
-    let mut prepared = tessera_scene::prepare::<D>(scene)?;
+    let mut prepared = tessera_scene::prepare_with::<D>(scene, &crate::registry::rules::<D>())?;
     prepared.builder = prepared.builder.threads(options.threads);
     let (mut sim, plan) = prepared.build()?;
     let dir = options.out.as_path();
@@ -495,6 +495,7 @@ fn run_in<const D: usize>(
             phase_start_time = sim.clock().time;
         }
         resumed_mid_phase = false;
+        sim.set_phase(&phase.name);
         tracing::info!(phase = %phase.name, step = sim.clock().step, time_s = sim.clock().time, "phase starts");
         let stopped_by = loop {
             let clock = sim.clock();

@@ -78,6 +78,22 @@ const CASES: &[(&str, &[&str], &str)] = &[
     ("frames every 0 steps", &["outputs.frames={\"steps\": 0}"], "outputs.frames.steps"),
     ("image width too large", &["outputs.images.width_px=100000"], "outputs.images.width_px"),
     ("unknown colouring", &["outputs.images.colour_by=\"rainbow\""], "outputs.images.colour_by"),
+    ("unknown rule", &["rules=[{\"rule\": \"mitosis\"}]"], "rules[0].rule"),
+    (
+        "rule parameter of the wrong type",
+        &["rules=[{\"rule\": \"growth_division\", \"params\": {\"rate\": \"fast\"}}]"],
+        "rules[0].params.rate",
+    ),
+    (
+        "rule parameter out of range",
+        &["rules=[{\"rule\": \"growth_division\", \"params\": {\"rate\": -1}}]"],
+        "rules[0].params.rate",
+    ),
+    (
+        "rule in an unknown phase",
+        &["rules=[{\"rule\": \"growth_division\", \"params\": {\"rate\": 1e-6}, \"phases\": [\"grow\"]}]"],
+        "rules[0].phases[0]",
+    ),
 ];
 
 #[test]

@@ -294,3 +294,33 @@ fn ctrl_c_checkpoints_and_exits_with_code_1() {
     assert!(String::from_utf8_lossy(&result.stderr).contains("--resume"));
     assert_eq!(summary(&out)["status"], "interrupted");
 }
+
+#[test]
+fn a_scene_names_a_rule_and_its_run_records_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    // three C particles far apart grow at 1e-2 m/s; with dt fixed at 1e-6 s each
+    // gains 1e-8 m per step and divides at step 11 (sqrt 2 R), in the `grow` phase only
+    let text = r#"{
+      "version": 1, "dimension": 2, "length_unit": "um", "seed": 4,
+      "particles": [
+        {"kind": "C", "position": [0, 0], "cell": 1},
+        {"kind": "C", "position": [20, 0], "cell": 2},
+        {"kind": "C", "position": [40, 0], "cell": 3}
+      ],
+      "numerics": {"time_step": {"dt": 1e-6}},
+      "rules": [{"rule": "growth_division", "params": {"rate": 1e-2}, "phases": ["grow"]}],
+      "protocol": [{"name": "grow", "stop": {"steps": 12}}, {"name": "rest", "stop": {"steps": 30}}],
+      "outputs": {"frames": null, "metrics": {"steps": 6}}
+    }"#;
+    let scene = write_scene(tmp.path(), "grow.json", text);
+    let out = tmp.path().join("run");
+    run(&options(&scene, &out), &AtomicBool::new(false)).unwrap();
+    let s = summary(&out);
+    assert_eq!(s["particles"]["total"], 6, "each particle divided once");
+    let provenance: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("provenance.json")).unwrap()).unwrap();
+    let rule = &provenance["simulation"]["rules"][0];
+    assert_eq!(rule["name"], "growth_division");
+    assert_eq!(rule["parameters"]["rate"], 1e-2);
+    assert_eq!(rule["when"]["phases"][0], "grow");
+}

@@ -6,11 +6,11 @@ use rand::RngExt;
 use tessera_core::{CellId, KindId, KindParams, KindRegistry, Real, Vector, rng};
 use tessera_integrate::{Guard, Integrator};
 use tessera_mechanics::{AttractionUnits, InteractionSpec, PairSpec, PaperLaw, PaperOverride, RelationSelector, Wall};
-use tessera_sim::{BuildError, ParticleSpec, SimBuilder, TimeStep, TimeStepPolicy};
+use tessera_sim::{BuildError, ParticleSpec, RuleWhen, SimBuilder, TimeStep, TimeStepPolicy};
 
 use crate::{
     AttractionUnitsName, Builder, ColourBy, Every, IntegratorName, InteractionBase, KindBase, KindEntry, LengthUnit,
-    Outputs, RelationName, Scene, SceneError, material,
+    Outputs, RelationName, RuleRegistry, Scene, SceneError, material,
 };
 
 /// Random-stream purpose of the lattice jitter (keyed by builder index).
@@ -392,8 +392,14 @@ fn engine_error(e: BuildError, pair_base: usize) -> SceneError {
 }
 
 /// Checks a resolved scene and turns it into a simulation builder, phases and
-/// outputs for dimension `D` (which must equal `scene.dimension`).
+/// outputs for dimension `D` (which must equal `scene.dimension`). A scene that
+/// names rules needs [`prepare_with`] and a registry that knows them.
 pub fn prepare<const D: usize>(scene: &Scene) -> Result<Prepared<D>, SceneError> {
+    prepare_with(scene, &RuleRegistry::default())
+}
+
+/// [`prepare`], with the rules the scene may name.
+pub fn prepare_with<const D: usize>(scene: &Scene, rules: &RuleRegistry<D>) -> Result<Prepared<D>, SceneError> {
     if usize::from(scene.dimension) != D {
         return Err(err("dimension", scene.dimension, format!("this builder makes {D}D scenes")));
     }
@@ -430,12 +436,35 @@ pub fn prepare<const D: usize>(scene: &Scene) -> Result<Prepared<D>, SceneError>
             allow_above_critical: false,
         })
         .guard(Guard { max_step_fraction: numerics.max_step_fraction })
+        .seed(scene.seed)
         .track_contact_force(true);
     if let Some(skin) = numerics.skin {
         if !(skin.is_finite() && skin >= 0.0) {
             return Err(err("numerics.skin", skin, "must be finite and >= 0"));
         }
         builder = builder.skin(skin);
+    }
+
+    for (i, entry) in scene.rules.iter().enumerate() {
+        let path = format!("rules[{i}]");
+        let install = rules.get(&entry.rule).ok_or_else(|| {
+            let known = rules.names();
+            err(
+                format!("{path}.rule"),
+                format!("{:?}", entry.rule),
+                format!("names no rule (known: {})", if known.is_empty() { "none".into() } else { known.join(", ") }),
+            )
+        })?;
+        if entry.every == 0 {
+            return Err(err(format!("{path}.every"), 0, "must be >= 1"));
+        }
+        for (k, phase) in entry.phases.iter().enumerate() {
+            if !scene.protocol.iter().any(|p| &p.name == phase) {
+                return Err(err(format!("{path}.phases[{k}]"), format!("{phase:?}"), "names no protocol phase"));
+            }
+        }
+        let when = RuleWhen { every: entry.every, phases: entry.phases.clone() };
+        install(&entry.params, &format!("{path}.params"), when, &kinds, &mut builder)?;
     }
 
     let particles = particles::<D>(scene, &kinds)?;

@@ -57,6 +57,9 @@ pub struct Scene {
     /// Integrator, time step, neighbour skin and guard.
     #[serde(default)]
     pub numerics: Numerics,
+    /// Rules the particles follow, by name, with their parameters.
+    #[serde(default)]
+    pub rules: Vec<RuleEntry>,
     /// The phases of the run, in order; each ends at its stop condition.
     pub protocol: Vec<Phase>,
     /// What the run writes, and how often.
@@ -483,6 +486,31 @@ impl Default for TimeStepEntry {
     fn default() -> Self {
         Self { safety: default_safety(), dt: None, overlap_cap: default_overlap_cap(), recheck: true }
     }
+}
+
+/// A rule the scene uses.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RuleEntry {
+    /// The rule's registered name, e.g. `growth_division`.
+    pub rule: String,
+    /// The rule's parameters (see the rule's documentation).
+    #[serde(default = "empty_object")]
+    pub params: serde_json::Value,
+    /// Run at steps that are multiples of this.
+    #[serde(default = "one")]
+    pub every: u64,
+    /// The protocol phases in which the rule runs; empty for all.
+    #[serde(default)]
+    pub phases: Vec<String>,
+}
+
+fn empty_object() -> serde_json::Value {
+    serde_json::Value::Object(Default::default())
+}
+
+fn one() -> u64 {
+    1
 }
 
 /// One phase of the protocol.

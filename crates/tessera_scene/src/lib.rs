@@ -26,14 +26,17 @@ mod error;
 mod format;
 mod load;
 mod presets;
+mod rules;
 
 pub use build::{
-    CompressionStop, Interval, MAX_PARTICLES, PhaseStop, Plan, Prepared, PreparedPhase, kinds, prepare, resolve,
+    CompressionStop, Interval, MAX_PARTICLES, PhaseStop, Plan, Prepared, PreparedPhase, kinds, prepare, prepare_with,
+    resolve,
 };
 pub use error::SceneError;
 pub use format::*;
 pub use load::{apply_set, load_scene, scene_from_value};
 pub use presets::{Material, material, materials};
+pub use rules::{InstallRule, RuleRegistry, rule_params};
 
 /// The JSON Schema of the scene format, for editors and `tessera schema`.
 pub fn schema() -> serde_json::Value {

@@ -20,6 +20,7 @@ use tessera_spatial::{SkinTracker, VerletList};
 use crate::{
     Sim, TesseraSet,
     resources::{Clock, Halt, Model, Neighbourhood, Packed, Settings, WallSet},
+    rules::{CurrentPhase, RuleBook, RuleRecord, Seed},
     schedule::step_schedule,
     structure::{self, Edits, NextParticleId},
     systems,
@@ -174,6 +175,8 @@ pub struct SimBuilder<const D: usize, L: PairLaw = PaperLaw> {
     particles: Vec<ParticleSpec<D>>,
     walls: Vec<Wall<D>>,
     deferred: Vec<Deferred>,
+    rules: Vec<RuleRecord>,
+    seed: u64,
 }
 
 impl<const D: usize> SimBuilder<D, PaperLaw> {
@@ -206,6 +209,8 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
             particles: Vec::new(),
             walls: Vec::new(),
             deferred: Vec::new(),
+            rules: Vec::new(),
+            seed: 0,
         }
     }
 
@@ -254,6 +259,16 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
     pub fn skin(mut self, skin: Real) -> Self {
         self.skin = Some(skin);
         self
+    }
+
+    /// The seed every random stream of the run derives from (default 0).
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    pub(crate) fn record_rule(&mut self, rule: RuleRecord) {
+        self.rules.push(rule);
     }
 
     /// Worker threads (0: one per core).
@@ -463,6 +478,9 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         world.insert_resource(Halt::default());
         world.insert_resource(Edits::<D>::default());
         world.insert_resource(NextParticleId(self.particles.len() as u64));
+        world.insert_resource(Seed(self.seed));
+        world.insert_resource(CurrentPhase::default());
+        world.insert_resource(RuleBook(self.rules));
         world.insert_resource(settings);
         world.insert_resource(model);
 

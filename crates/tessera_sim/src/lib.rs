@@ -21,6 +21,7 @@
 
 mod builder;
 mod resources;
+mod rules;
 mod schedule;
 mod sim;
 mod state;
@@ -29,6 +30,7 @@ mod systems;
 
 pub use builder::{BuildError, ParticleSpec, Plugin, SimBuilder, TimeStep, TimeStepPolicy};
 pub use resources::{Clock, Halt, Model, Packed, Settings, WallSet};
+pub use rules::{CurrentPhase, RuleBook, RuleRecord, RuleWhen, Seed};
 pub use schedule::TesseraSet;
 pub use sim::{ForceBreakdown, ParticleSnapshot, Sim, SimError};
 pub use state::{RestoreError, SavedParticle, SimState};

@@ -188,6 +188,11 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         &self.world.resource::<WallSet<D>>().reactions
     }
 
+    /// Names the protocol phase now running (rules may be limited to phases).
+    pub fn set_phase(&mut self, name: &str) {
+        self.world.resource_mut::<crate::rules::CurrentPhase>().0 = name.to_string();
+    }
+
     /// Neighbour-list rebuilds so far.
     pub fn neighbour_rebuilds(&self) -> u64 {
         self.world.resource::<Neighbourhood<D>>().rebuilds
@@ -225,6 +230,8 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
             "drag": model.drag,
             "threads": self.threads,
             "kinds": model.kinds,
+            "seed": self.world.resource::<crate::rules::Seed>().0,
+            "rules": self.world.resource::<crate::rules::RuleBook>().0,
         })
     }
 }

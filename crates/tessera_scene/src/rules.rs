@@ -1,0 +1,72 @@
+//! The rule registry: the names a scene may use in `rules`, each with the
+//! function that reads its parameters and installs it into a simulation.
+
+use serde::de::DeserializeOwned;
+use tessera_core::KindRegistry;
+use tessera_sim::{RuleWhen, SimBuilder};
+
+use crate::SceneError;
+
+/// Installs one rule: reads `params` (errors name fields below `path`) and adds
+/// the rule's systems to `builder`.
+pub type InstallRule<const D: usize> = fn(
+    params: &serde_json::Value,
+    path: &str,
+    when: RuleWhen,
+    kinds: &KindRegistry,
+    builder: &mut SimBuilder<D>,
+) -> Result<(), SceneError>;
+
+/// Rules by name.
+///
+/// ```
+/// use tessera_scene::RuleRegistry;
+/// let mut rules = RuleRegistry::<2>::default();
+/// rules.register("nothing", |_, _, _, _, _| Ok(()));
+/// assert_eq!(rules.names(), vec!["nothing"]);
+/// ```
+pub struct RuleRegistry<const D: usize> {
+    rules: Vec<(&'static str, InstallRule<D>)>,
+}
+
+impl<const D: usize> Default for RuleRegistry<D> {
+    fn default() -> Self {
+        Self { rules: Vec::new() }
+    }
+}
+
+impl<const D: usize> RuleRegistry<D> {
+    /// Registers `install` under `name` (a later registration of the same name wins).
+    pub fn register(&mut self, name: &'static str, install: InstallRule<D>) -> &mut Self {
+        self.rules.retain(|(n, _)| *n != name);
+        self.rules.push((name, install));
+        self
+    }
+
+    /// The registered names, in registration order.
+    pub fn names(&self) -> Vec<&'static str> {
+        self.rules.iter().map(|(n, _)| *n).collect()
+    }
+
+    /// The installer of `name`.
+    pub fn get(&self, name: &str) -> Option<InstallRule<D>> {
+        self.rules.iter().find(|(n, _)| *n == name).map(|(_, f)| *f)
+    }
+}
+
+/// Reads a rule's parameters, naming the failing field below `path`.
+///
+/// ```
+/// #[derive(serde::Deserialize)]
+/// #[serde(deny_unknown_fields)]
+/// struct P { rate: f64 }
+/// let e = tessera_scene::rule_params::<P>(&serde_json::json!({"rate": "fast"}), "rules[0].params").unwrap_err();
+/// assert!(e.to_string().starts_with("rules[0].params.rate: invalid type"));
+/// ```
+pub fn rule_params<P: DeserializeOwned>(params: &serde_json::Value, path: &str) -> Result<P, SceneError> {
+    serde_path_to_error::deserialize::<_, P>(params.clone()).map_err(|e| {
+        let inner = e.path().to_string();
+        let full = if inner == "." { path.to_string() } else { format!("{path}.{inner}") };
+        SceneError::message(full, e.into_inner().to_string())
+    })
+}

@@ -1,0 +1,101 @@
+//! Rules: how a user teaches particles to behave.
+//!
+//! A rule is a set of systems in the [`TesseraSet::Rules`] stage that sense the
+//! world read-only and ask for changes through [`crate::Edits`]. [`RuleWhen`]
+//! limits a rule to some protocol phases and to every n-th step; [`Seed`] is the
+//! scene's seed, from which a rule derives its random streams
+//! (`tessera_core::rng::stream(seed, particle or cell id, step, purpose)`).
+//! Every rule added through [`crate::SimBuilder::add_rule`] is recorded with its
+//! parameters for the run's provenance.
+
+use bevy_ecs::{
+    resource::Resource,
+    schedule::IntoScheduleConfigs,
+    system::{Res, ScheduleSystem},
+};
+use serde::{Deserialize, Serialize};
+
+use crate::{TesseraSet, builder::SimBuilder, resources::Clock};
+use tessera_mechanics::PairLaw;
+
+/// The scene's seed.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Seed(pub u64);
+
+/// The protocol phase now running ("" before any).
+#[derive(Resource, Clone, Debug, Default, PartialEq, Eq)]
+pub struct CurrentPhase(pub String);
+
+/// When a rule runs: every `every` steps, in the phases listed (all when empty).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RuleWhen {
+    /// Run at steps that are multiples of this (>= 1).
+    pub every: u64,
+    /// The phases in which the rule runs; empty for all.
+    pub phases: Vec<String>,
+}
+
+impl Default for RuleWhen {
+    fn default() -> Self {
+        Self { every: 1, phases: Vec::new() }
+    }
+}
+
+impl RuleWhen {
+    /// Whether the rule runs at `step` in `phase`.
+    pub fn runs(&self, step: u64, phase: &str) -> bool {
+        step.is_multiple_of(self.every.max(1)) && (self.phases.is_empty() || self.phases.iter().any(|p| p == phase))
+    }
+}
+
+/// Every rule of the simulation, for provenance.
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct RuleBook(pub Vec<RuleRecord>);
+
+/// A rule as recorded for provenance.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RuleRecord {
+    /// The rule's name.
+    pub name: String,
+    /// Its parameters.
+    pub parameters: serde_json::Value,
+    /// When it runs.
+    pub when: RuleWhen,
+}
+
+impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
+    /// Adds a rule: `systems` in the Rules stage, run when `when` says so, and
+    /// recorded (name and parameters) for provenance.
+    ///
+    /// ```
+    /// use tessera_sim::{RuleWhen, SimBuilder};
+    /// fn sense() {}
+    /// let mut b = SimBuilder::<2>::new();
+    /// b.add_rule("sense", serde_json::json!({}), RuleWhen { every: 10, phases: vec![] }, sense);
+    /// ```
+    pub fn add_rule<M>(
+        &mut self,
+        name: &str,
+        parameters: serde_json::Value,
+        when: RuleWhen,
+        systems: impl IntoScheduleConfigs<ScheduleSystem, M> + 'static,
+    ) -> &mut Self {
+        self.record_rule(RuleRecord { name: name.to_string(), parameters, when: when.clone() });
+        let condition = move |clock: Res<Clock>, phase: Res<CurrentPhase>| when.runs(clock.step, &phase.0);
+        self.add_systems(TesseraSet::Rules, systems.run_if(condition))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn runs_on_multiples_in_listed_phases() {
+        let w = RuleWhen { every: 5, phases: vec!["grow".into()] };
+        assert!(w.runs(10, "grow"));
+        assert!(!w.runs(11, "grow"));
+        assert!(!w.runs(10, "relax"));
+        assert!(RuleWhen::default().runs(7, "anything"));
+    }
+}
