@@ -6,5 +6,6 @@ use tessera_scene::RuleRegistry;
 pub fn rules<const D: usize>() -> RuleRegistry<D> {
     let mut registry = RuleRegistry::default();
     growth_division::register(&mut registry);
+    rule_template::register(&mut registry);
     registry
 }

@@ -9,12 +9,19 @@ use crate::SceneError;
 
 /// Installs one rule: reads `params` (errors name fields below `path`) and adds
 /// the rule's systems to `builder`.
-pub type InstallRule<const D: usize> = fn(
-    params: &serde_json::Value,
+pub type InstallRule<const D: usize> = std::sync::Arc<
+    dyn Fn(&serde_json::Value, &str, RuleWhen, &KindRegistry, &mut SimBuilder<D>) -> Result<(), SceneError>
+        + Send
+        + Sync,
+>;
+
+/// Installs a rule from its typed parameters.
+pub type InstallTyped<const D: usize, P> = fn(
+    builder: &mut SimBuilder<D>,
+    params: &P,
     path: &str,
     when: RuleWhen,
     kinds: &KindRegistry,
-    builder: &mut SimBuilder<D>,
 ) -> Result<(), SceneError>;
 
 /// Rules by name.
@@ -22,7 +29,9 @@ pub type InstallRule<const D: usize> = fn(
 /// ```
 /// use tessera_scene::RuleRegistry;
 /// let mut rules = RuleRegistry::<2>::default();
-/// rules.register("nothing", |_, _, _, _, _| Ok(()));
+/// #[derive(serde::Deserialize)]
+/// struct Nothing {}
+/// rules.register("nothing", |_: &mut tessera_sim::SimBuilder<2>, _: &Nothing, _: &str, _, _: &_| Ok(()));
 /// assert_eq!(rules.names(), vec!["nothing"]);
 /// ```
 pub struct RuleRegistry<const D: usize> {
@@ -36,8 +45,18 @@ impl<const D: usize> Default for RuleRegistry<D> {
 }
 
 impl<const D: usize> RuleRegistry<D> {
-    /// Registers `install` under `name` (a later registration of the same name wins).
-    pub fn register(&mut self, name: &'static str, install: InstallRule<D>) -> &mut Self {
+    /// Registers the rule `name`: its parameters are read as `P` (errors name
+    /// the field), then `install` adds it. A later registration of the same
+    /// name wins.
+    pub fn register<P: DeserializeOwned + 'static>(
+        &mut self,
+        name: &'static str,
+        install: InstallTyped<D, P>,
+    ) -> &mut Self {
+        let install: InstallRule<D> = std::sync::Arc::new(move |params, path, when, kinds, builder| {
+            let params: P = rule_params(params, path)?;
+            install(builder, &params, path, when, kinds)
+        });
         self.rules.retain(|(n, _)| *n != name);
         self.rules.push((name, install));
         self
@@ -50,14 +69,14 @@ impl<const D: usize> RuleRegistry<D> {
 
     /// The installer of `name`.
     pub fn get(&self, name: &str) -> Option<InstallRule<D>> {
-        self.rules.iter().find(|(n, _)| *n == name).map(|(_, f)| *f)
+        self.rules.iter().find(|(n, _)| *n == name).map(|(_, f)| f.clone())
     }
 }
 
 /// Reads a rule's parameters, naming the failing field below `path`.
 ///
 /// ```
-/// #[derive(serde::Deserialize)]
+/// #[derive(Debug, serde::Deserialize)]
 /// #[serde(deny_unknown_fields)]
 /// struct P { rate: f64 }
 /// let e = tessera_scene::rule_params::<P>(&serde_json::json!({"rate": "fast"}), "rules[0].params").unwrap_err();

@@ -30,7 +30,7 @@ use tessera::ecs::{
     system::{Query, Res, ResMut},
 };
 use tessera::prelude::*;
-use tessera::scene::{RuleRegistry, SceneError, rule_params};
+use tessera::scene::{RuleRegistry, SceneError};
 use tessera::sim::{Clock, Edits, RuleWhen, Seed, Settings};
 
 /// The name scenes use.
@@ -235,15 +235,13 @@ pub fn install<const D: usize>(
 
 /// Registers the rule under [`NAME`].
 pub fn register<const D: usize>(registry: &mut RuleRegistry<D>) {
-    registry.register(NAME, |params, path, when, kinds, builder| {
-        let params: Params = rule_params(params, path)?;
-        install(builder, &params, path, when, kinds)
-    });
+    registry.register(NAME, install::<D>);
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tessera::scene::rule_params;
 
     fn one_particle(rate: Real, every: u64) -> (Sim<2, PaperLaw>, Real) {
         let kinds = KindRegistry::paper();
