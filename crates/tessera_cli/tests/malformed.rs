@@ -80,6 +80,13 @@ const CASES: &[(&str, &[&str], &str)] = &[
     ("unknown colouring", &["outputs.images.colour_by=\"rainbow\""], "outputs.images.colour_by"),
     ("unknown rule", &["rules=[{\"rule\": \"mitosis\"}]"], "rules[0].rule"),
     (
+        "cell whose nucleus fills it",
+        &[
+            "builders[0]={\"cell\": {\"id\": 1, \"centre\": [0,0], \"radius\": 3, \"nucleus_radius\": 2.9, \"cytoplasm\": 10}}",
+        ],
+        "builders[0].cell.nucleus_radius",
+    ),
+    (
         "rule parameter of the wrong type",
         &["rules=[{\"rule\": \"growth_division\", \"params\": {\"rate\": \"fast\"}}]"],
         "rules[0].params.rate",

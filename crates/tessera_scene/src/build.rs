@@ -15,6 +15,8 @@ use crate::{
 
 /// Random-stream purpose of the lattice jitter (keyed by builder index).
 const LATTICE_JITTER: u64 = 0x6c61_7474_6963_6501;
+/// Random-stream purpose of a cell's seeded radii (keyed by builder index).
+const CELL_SEEDING: u64 = 0x6365_6c6c_7365_6501;
 /// Random-stream purpose of random-box placement (keyed by builder index).
 const RANDOM_BOX: u64 = 0x7261_6e64_626f_7801;
 
@@ -70,6 +72,12 @@ pub fn resolve(mut scene: Scene, seed: Option<u64>) -> Scene {
                 r.radius *= s;
                 r.spacing = r.spacing.map(|d| d * s);
                 r.particle_radius = r.particle_radius.map(|x| x * s);
+            }
+            Builder::Cell(c) => {
+                scale(&mut c.centre);
+                c.radius *= s;
+                c.nucleus_radius = c.nucleus_radius.map(|r| r * s);
+                c.membrane_spacing = c.membrane_spacing.map(|d| d * s);
             }
         }
     }
@@ -725,21 +733,9 @@ fn particles<const D: usize>(scene: &Scene, kinds: &KindRegistry) -> Result<Vec<
                 }
                 let r = radius(format!("{path}.particle_radius"), rb.particle_radius)?;
                 let d_min = min_distance(&path, rb.min_distance, r.unwrap_or(kinds.get(kind).radius))?;
-                let inner = rb.inner_radius;
-                let corner = Vector::<D>::repeat(outer);
-                let inside = |x: &Vector<D>| {
-                    let d = (x - centre).norm();
-                    d <= outer && d >= inner
-                };
-                let placed = random_region::<D>(
-                    scene.seed,
-                    b as u64,
-                    (centre - corner, centre + corner),
-                    inside,
-                    rb.count as usize,
-                    d_min,
-                )
-                .map_err(|placed| too_dense(&path, rb.count, placed, d_min))?;
+                let placed =
+                    fill_shell::<D>(scene.seed, b as u64, centre, (rb.inner_radius, outer), rb.count as usize, d_min)
+                        .map_err(|placed| too_dense(&path, rb.count, placed, d_min))?;
                 out.extend(placed.into_iter().map(|x| with_options(ParticleSpec::new(kind, x), r, rb.cell)));
             }
             Builder::Ring(ring) => {
@@ -771,6 +767,7 @@ fn particles<const D: usize>(scene: &Scene, kinds: &KindRegistry) -> Result<Vec<
                         .map(|u| with_options(ParticleSpec::new(kind, centre + u * big), r, ring.cell)),
                 );
             }
+            Builder::Cell(cell) => out.extend(paper_cell::<D>(scene.seed, b, cell, kinds)?),
         }
         if out.len() as u64 > MAX_PARTICLES {
             return Err(err(
@@ -781,6 +778,94 @@ fn particles<const D: usize>(scene: &Scene, kinds: &KindRegistry) -> Result<Vec<
         }
     }
     Ok(out)
+}
+
+/// A cell as the paper initialises one (see [`crate::CellBuilder`]).
+fn paper_cell<const D: usize>(
+    seed: u64,
+    b: usize,
+    cell: &crate::CellBuilder,
+    kinds: &KindRegistry,
+) -> Result<Vec<ParticleSpec<D>>, SceneError> {
+    let path = format!("builders[{b}].cell");
+    let kind = |field: &str, name: &str| kind_id(kinds, &format!("{path}.kinds.{field}"), name);
+    let (m, c) = (kind("membrane", &cell.kinds.membrane)?, kind("cytoplasm", &cell.kinds.cytoplasm)?);
+    let centre = vector::<D>(&format!("{path}.centre"), &cell.centre)?;
+    let outer = positive(&format!("{path}.radius"), cell.radius)?;
+    if !(cell.seed_fraction > 0.0 && cell.seed_fraction <= 1.0) {
+        return Err(err(format!("{path}.seed_fraction"), cell.seed_fraction, "must lie in (0, 1]"));
+    }
+    if !(cell.radius_variance >= 0.0 && cell.radius_variance < 1.0) {
+        return Err(err(format!("{path}.radius_variance"), cell.radius_variance, "must lie in [0, 1)"));
+    }
+    let (r_m, r_c) = (kinds.get(m).radius, kinds.get(c).radius);
+    let spacing = match cell.membrane_spacing {
+        Some(s) => positive(&format!("{path}.membrane_spacing"), s)?,
+        None => 2.0 * r_m,
+    };
+    let id = CellId(cell.id);
+    let mut rng = rng::stream(seed, b as u64, 0, CELL_SEEDING);
+    let mut varied = |base: Real| base * (1.0 + cell.radius_variance * (2.0 * rng.random::<f64>() - 1.0));
+    let shell = |r: Real| {
+        let n = if D == 2 {
+            (std::f64::consts::TAU * r / spacing).round()
+        } else {
+            (4.0 * std::f64::consts::PI * r * r / (0.75f64.sqrt() * spacing * spacing)).round()
+        };
+        sphere_points::<D>(n.max(3.0) as usize).into_iter().map(move |u| centre + u * r)
+    };
+    let mut out: Vec<ParticleSpec<D>> = shell(outer).map(|x| ParticleSpec::new(m, x).in_cell(id)).collect();
+    let seeded = |target: u32| (f64::from(target) * cell.seed_fraction).round() as usize;
+    let mut inner_edge = 0.0;
+    if let Some(rn) = cell.nucleus_radius {
+        let (nm, n) =
+            (kind("nuclear_membrane", &cell.kinds.nuclear_membrane)?, kind("nucleoplasm", &cell.kinds.nucleoplasm)?);
+        let (r_nm, r_n) = (kinds.get(nm).radius, kinds.get(n).radius);
+        let rn = positive(&format!("{path}.nucleus_radius"), rn)?;
+        if !(rn + r_nm + 2.0 * r_c < outer - r_m) {
+            return Err(err(format!("{path}.nucleus_radius"), rn, "leaves no room for cytoplasm inside the membrane"));
+        }
+        out.extend(shell(rn).map(|x| ParticleSpec::new(nm, x).in_cell(id)));
+        inner_edge = rn + r_nm + r_c;
+        let core = rn - r_nm - r_n;
+        if cell.nucleoplasm > 0 {
+            if !(core > 0.0) {
+                return Err(err(format!("{path}.nucleus_radius"), rn, "leaves no room for nucleoplasm"));
+            }
+            let placed =
+                fill_shell::<D>(seed, (b as u64) << 1, centre, (0.0, core), seeded(cell.nucleoplasm), 1.6 * r_n)
+                    .map_err(|k| too_dense(&format!("{path}.nucleoplasm"), cell.nucleoplasm, k, 1.6 * r_n))?;
+            out.extend(placed.into_iter().map(|x| ParticleSpec::new(n, x).with_radius(varied(r_n)).in_cell(id)));
+        }
+    } else if cell.nucleoplasm > 0 {
+        return Err(err(format!("{path}.nucleoplasm"), cell.nucleoplasm, "needs a nucleus_radius"));
+    }
+    let edge = outer - r_m - r_c;
+    if !(edge > inner_edge) {
+        return Err(err(format!("{path}.radius"), outer, "leaves no room for cytoplasm"));
+    }
+    let placed =
+        fill_shell::<D>(seed, ((b as u64) << 1) | 1, centre, (inner_edge, edge), seeded(cell.cytoplasm), 1.6 * r_c)
+            .map_err(|k| too_dense(&format!("{path}.cytoplasm"), cell.cytoplasm, k, 1.6 * r_c))?;
+    out.extend(placed.into_iter().map(|x| ParticleSpec::new(c, x).with_radius(varied(r_c)).in_cell(id)));
+    Ok(out)
+}
+
+/// Random placement in the shell (annulus in 2D) `inner <= |x - centre| <= outer`.
+fn fill_shell<const D: usize>(
+    seed: u64,
+    stream: u64,
+    centre: Vector<D>,
+    (inner, outer): (Real, Real),
+    count: usize,
+    d_min: Real,
+) -> Result<Vec<Vector<D>>, usize> {
+    let inside = |x: &Vector<D>| {
+        let d = (x - centre).norm();
+        d <= outer && d >= inner
+    };
+    let corner = Vector::<D>::repeat(outer);
+    random_region::<D>(seed, stream, (centre - corner, centre + corner), inside, count, d_min)
 }
 
 fn min_distance(path: &str, given: Option<f64>, particle_radius: Real) -> Result<Real, SceneError> {
@@ -885,4 +970,50 @@ fn random_region<const D: usize>(
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper_cell_scene(seed: u64) -> Scene {
+        let text = r#"{
+          "version": 1, "dimension": 2, "length_unit": "um",
+          "builders": [{"cell": {"id": 4, "centre": [1, 2], "radius": 7.5, "nucleus_radius": 3.0,
+                                 "membrane_spacing": 0.3, "cytoplasm": 726, "nucleoplasm": 100}}],
+          "protocol": [{"name": "grow", "stop": {"steps": 1}}]
+        }"#;
+        resolve(crate::load_scene(text, &[]).unwrap(), Some(seed))
+    }
+
+    #[test]
+    fn the_paper_cell_seeds_rings_and_a_fraction_of_its_targets() {
+        let scene = paper_cell_scene(3);
+        let kinds = kinds(&scene).unwrap();
+        let p = particles::<2>(&scene, &kinds).unwrap();
+        let count = |name: &str| p.iter().filter(|s| s.kind == kinds.id(name).unwrap()).count();
+        // rings: 2 pi 7.5 / 0.3 = 157.08 and 2 pi 3 / 0.3 = 62.8; seeds: 726 / sqrt 2 = 513.4, 100 / sqrt 2 = 70.7
+        assert_eq!((count("M"), count("NM"), count("C"), count("N")), (157, 63, 513, 71));
+        let centre = Vector::<2>::new(1e-6, 2e-6);
+        for s in &p {
+            assert_eq!(s.cell, Some(CellId(4)));
+            let k = kinds.get(s.kind);
+            let r = s.radius.unwrap_or(k.radius);
+            let d = (s.position - centre).norm();
+            match k.name.as_str() {
+                "M" => assert!((d - 7.5e-6).abs() < 1e-12),
+                "NM" => assert!((d - 3.0e-6).abs() < 1e-12),
+                "C" => {
+                    assert!((0.7 * k.radius..=1.3 * k.radius).contains(&r), "radius {r}");
+                    // between the nuclear membrane and the membrane, clear of both
+                    assert!((3.0e-6 + 0.15e-6 + 0.25e-6 - 1e-12..=7.5e-6 - 0.15e-6 - 0.25e-6 + 1e-12).contains(&d));
+                }
+                "N" => assert!(d <= 3.0e-6 - 0.15e-6 - 0.25e-6 + 1e-12),
+                other => panic!("unexpected kind {other}"),
+            }
+        }
+        let again = particles::<2>(&paper_cell_scene(3), &kinds).unwrap();
+        assert_eq!(p, again, "the same seed gives the same cell");
+        assert_ne!(p, particles::<2>(&paper_cell_scene(4), &kinds).unwrap(), "another seed, another cell");
+    }
 }

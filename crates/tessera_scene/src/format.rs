@@ -280,6 +280,90 @@ pub enum Builder {
     RandomBall(RandomBallBuilder),
     /// Equally spaced particles on a circle (2D) or sphere (3D): a membrane.
     Ring(RingBuilder),
+    /// A whole cell as the paper initialises one: membrane and nuclear
+    /// membrane rings (shells in 3D), cytoplasm and nucleoplasm seeded at random
+    /// with a fraction of their target counts (1/sqrt 2) and varied radii, to be
+    /// grown by the `growth_division` rule.
+    Cell(CellBuilder),
+}
+
+/// A cell of the paper's anatomy.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CellBuilder {
+    /// The cell's id.
+    pub id: u64,
+    /// Centre, in `length_unit`.
+    pub centre: Vec<f64>,
+    /// Radius of the membrane, in `length_unit`.
+    pub radius: f64,
+    /// Radius of the nuclear membrane, in `length_unit` (none: no nucleus).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nucleus_radius: Option<f64>,
+    /// Spacing of membrane particles, in `length_unit` (default: the membrane
+    /// particle diameter).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub membrane_spacing: Option<f64>,
+    /// Target number of cytoplasm particles.
+    pub cytoplasm: u32,
+    /// Target number of nucleoplasm particles.
+    #[serde(default)]
+    pub nucleoplasm: u32,
+    /// Fraction of the targets seeded (the paper's 1/sqrt 2).
+    #[serde(default = "inverse_sqrt2")]
+    pub seed_fraction: f64,
+    /// Relative spread of the seeded radii: uniform in R (1 +- this) (the
+    /// paper's 30%).
+    #[serde(default = "thirty_percent")]
+    pub radius_variance: f64,
+    /// The kinds of the four parts (default the paper's M, C, NM, N).
+    #[serde(default)]
+    pub kinds: CellKinds,
+}
+
+fn inverse_sqrt2() -> f64 {
+    std::f64::consts::FRAC_1_SQRT_2
+}
+
+fn thirty_percent() -> f64 {
+    0.3
+}
+
+/// The kinds of a cell's four parts.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CellKinds {
+    /// Membrane.
+    #[serde(default = "kind_m")]
+    pub membrane: String,
+    /// Cytoplasm.
+    #[serde(default = "kind_c")]
+    pub cytoplasm: String,
+    /// Nuclear membrane.
+    #[serde(default = "kind_nm")]
+    pub nuclear_membrane: String,
+    /// Nucleoplasm.
+    #[serde(default = "kind_n")]
+    pub nucleoplasm: String,
+}
+
+fn kind_m() -> String {
+    "M".into()
+}
+fn kind_c() -> String {
+    "C".into()
+}
+fn kind_nm() -> String {
+    "NM".into()
+}
+fn kind_n() -> String {
+    "N".into()
+}
+
+impl Default for CellKinds {
+    fn default() -> Self {
+        Self { membrane: kind_m(), cytoplasm: kind_c(), nuclear_membrane: kind_nm(), nucleoplasm: kind_n() }
+    }
 }
 
 /// Random positions in a disc, ball, annulus or spherical shell.
