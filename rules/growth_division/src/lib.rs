@@ -58,6 +58,10 @@ pub struct Params {
     /// diameter by this fraction; none: never.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_membrane_strain: Option<Real>,
+    /// Per kind name, the number of particles of that kind a cell stops
+    /// dividing at (its growth stops too); kinds not listed have no cap.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub targets: BTreeMap<String, usize>,
 }
 
 fn default_kinds() -> Vec<String> {
@@ -91,6 +95,8 @@ pub struct GrowthDivision {
     pub every: u64,
     /// Cells that reached the strain threshold (they never restart).
     pub stopped: BTreeSet<u64>,
+    /// Per kind, the count per cell at which growth and division stop.
+    pub targets: BTreeMap<KindId, usize>,
 }
 
 impl GrowthDivision {
@@ -131,6 +137,13 @@ impl GrowthDivision {
             }
         }
         let membrane = kinds.id("M").map(|m| (m, kinds.get(m).radius));
+        let mut targets = BTreeMap::new();
+        for (name, &n) in &params.targets {
+            let id = kinds.id(name).ok_or_else(|| {
+                SceneError::new(format!("{path}.targets.{name}"), format!("{name:?}"), "names no kind")
+            })?;
+            targets.insert(id, n);
+        }
         Ok(Self {
             growing,
             rate: params.rate,
@@ -140,6 +153,7 @@ impl GrowthDivision {
             membrane,
             every: every.max(1),
             stopped: BTreeSet::new(),
+            targets,
         })
     }
 }
@@ -197,9 +211,20 @@ pub fn grow_and_divide<const D: usize>(
         rule.stopped.insert(cell);
     }
     let growth = rule.rate * settings.dt * rule.every as Real;
-    for (p, k, x, r, c) in particles.iter() {
+    // particles per (cell, kind) now, counting the divisions asked for this run
+    let mut count: BTreeMap<(Option<u64>, KindId), usize> = BTreeMap::new();
+    for (_, k, _, _, c) in particles.iter() {
+        *count.entry((c.map(|c| c.0.0), k.0)).or_insert(0) += 1;
+    }
+    let mut visit: Vec<_> = particles.iter().collect();
+    visit.sort_by_key(|(p, ..)| p.0);
+    for (p, k, x, r, c) in visit {
         let Some(&base) = rule.growing.get(&k.0) else { continue };
         if c.is_some_and(|c| rule.stopped.contains(&c.0.0)) {
+            continue;
+        }
+        let key = (c.map(|c| c.0.0), k.0);
+        if rule.targets.get(&k.0).is_some_and(|&t| count.get(&key).copied().unwrap_or(0) >= t) {
             continue;
         }
         let grown = r.0 + growth;
@@ -215,6 +240,7 @@ pub fn grow_and_divide<const D: usize>(
             daughter = daughter.in_cell(c.0);
         }
         edits.spawn(p.0, daughter);
+        *count.entry(key).or_insert(0) += 1;
     }
 }
 
@@ -305,6 +331,29 @@ mod tests {
     fn a_stretched_membrane_stops_growth() {
         assert_eq!(stretched_cell(0.5), 0.25e-6, "strain 1 is past the limit 0.5: no growth");
         assert!((stretched_cell(2.0) - 0.28e-6).abs() < 1e-18, "below the limit 2 the particle grows 3 x 1e-8 m");
+    }
+
+    #[test]
+    fn a_target_count_stops_division() {
+        let kinds = KindRegistry::paper();
+        let c = kinds.id("C").unwrap();
+        let mut b = SimBuilder::<2>::new().threads(1).time_step(TimeStepPolicy::fixed(1e-6));
+        for i in 0..4 {
+            b.add_particle(ParticleSpec::new(c, Vector::<2>::new(5e-6 * i as f64, 0.0)).in_cell(CellId(1)));
+        }
+        let params: Params = serde_json::from_str(r#"{"rate": 1e-2, "targets": {"C": 6}}"#).unwrap();
+        install(&mut b, &params, "p", RuleWhen::default(), &kinds).unwrap();
+        let mut sim = b.build().unwrap();
+        // all four reach sqrt(2) R at step 11; only two may divide (the lowest ids)
+        sim.run_steps(40).unwrap();
+        let p = sim.particles();
+        assert_eq!(p.len(), 6);
+        for q in &p {
+            // 0 and 1 divided at step 10 (back to R, as their daughters 4 and 5);
+            // 2 and 3 stopped at the 10 growths of steps 0-9
+            let expected = if matches!(q.id.0, 2 | 3) { 0.25e-6 + 1e-7 } else { 0.25e-6 };
+            assert!((q.radius - expected).abs() < 1e-18, "particle {}: {}", q.id.0, q.radius);
+        }
     }
 
     #[test]
