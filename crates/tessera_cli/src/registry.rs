@@ -7,5 +7,6 @@ pub fn rules<const D: usize>() -> RuleRegistry<D> {
     let mut registry = RuleRegistry::default();
     growth_division::register(&mut registry);
     rule_template::register(&mut registry);
+    membrane_insertion::register(&mut registry);
     registry
 }

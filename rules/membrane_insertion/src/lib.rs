@@ -1,0 +1,200 @@
+//! # membrane_insertion
+//!
+//! The paper's membrane relaxation for spreading cells ("Cell initialisation"):
+//! "a new membrane particle is added between any two neighbouring membrane
+//! particles separated by a gap of greater than half of a membrane particle
+//! size". In 2D a cell's membrane particles are ordered into a ring by angle
+//! about their centroid (the paper's cells are star-shaped); wherever the gap
+//! between ring neighbours, `|x_i - x_j| - R_i - R_j`, exceeds `gap_fraction`
+//! x the membrane diameter (0.5 by default), a membrane particle of the kind's
+//! radius is inserted at the pair's midpoint, in the same cell, moving with the
+//! pair's mean velocity. 3D shells need a triangulation to split edges on; the
+//! rule refuses 3D scenes until that lands.
+//!
+//! ```json
+//! {"rule": "membrane_insertion", "params": {}, "every": 100, "phases": ["spread"]}
+//! ```
+
+use std::collections::BTreeMap;
+
+use bevy_ecs::{
+    resource::Resource,
+    system::{Query, ResMut},
+};
+use serde::{Deserialize, Serialize};
+use tessera::prelude::*;
+use tessera::scene::{RuleRegistry, SceneError};
+use tessera::sim::{Edits, RuleWhen};
+
+/// The name scenes use.
+pub const NAME: &str = "membrane_insertion";
+
+/// Parameters, as a scene writes them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Params {
+    /// The membrane kind (default M).
+    #[serde(default = "membrane")]
+    pub kind: String,
+    /// Insert where the gap exceeds this fraction of the membrane diameter.
+    #[serde(default = "half")]
+    pub gap_fraction: Real,
+}
+
+fn membrane() -> String {
+    "M".into()
+}
+
+fn half() -> Real {
+    0.5
+}
+
+/// The rule's state.
+#[derive(Resource, Clone, Debug, PartialEq)]
+pub struct MembraneInsertion {
+    /// The membrane kind.
+    pub kind: KindId,
+    /// Its radius, m.
+    pub radius: Real,
+    /// The gap above which a particle is inserted, m.
+    pub max_gap: Real,
+}
+
+impl MembraneInsertion {
+    /// Checks `params` against `kinds` in dimension `d`; errors name fields below `path`.
+    pub fn new(params: &Params, path: &str, kinds: &KindRegistry, d: usize) -> Result<Self, SceneError> {
+        if d != 2 {
+            return Err(SceneError::new(
+                path.trim_end_matches(".params").to_string() + ".rule",
+                format!("{NAME:?}"),
+                "inserts into 2D rings only; 3D shells need a triangulation, not available yet",
+            ));
+        }
+        let kind = kinds
+            .id(&params.kind)
+            .ok_or_else(|| SceneError::new(format!("{path}.kind"), format!("{:?}", params.kind), "names no kind"))?;
+        if !(params.gap_fraction.is_finite() && params.gap_fraction > 0.0) {
+            return Err(SceneError::new(format!("{path}.gap_fraction"), params.gap_fraction, "must be finite and > 0"));
+        }
+        let radius = kinds.get(kind).radius;
+        Ok(Self { kind, radius, max_gap: params.gap_fraction * 2.0 * radius })
+    }
+}
+
+type Membrane<'w, 's, const D: usize> = Query<
+    'w,
+    's,
+    (
+        &'static Particle,
+        &'static Kind,
+        &'static Position<D>,
+        &'static Velocity<D>,
+        &'static Radius,
+        &'static CellMember,
+    ),
+>;
+
+/// The rule's system: find the wide gaps of every cell's ring, fill them.
+/// (Installed in 2D only: [`MembraneInsertion::new`] refuses other dimensions.)
+pub fn insert<const D: usize>(rule: ResMut<MembraneInsertion>, mut edits: ResMut<Edits<D>>, particles: Membrane<D>) {
+    let mut rings: BTreeMap<CellId, Vec<(ParticleId, Vector<D>, Vector<D>, Real)>> = BTreeMap::new();
+    for (p, k, x, v, r, c) in &particles {
+        if k.0 == rule.kind {
+            rings.entry(c.0).or_default().push((p.0, x.0, v.0, r.0));
+        }
+    }
+    for (cell, mut ring) in rings {
+        if ring.len() < 3 {
+            continue;
+        }
+        let centre = ring.iter().fold(Vector::<D>::zeros(), |a, m| a + m.1) / ring.len() as Real;
+        ring.sort_by(|a, b| {
+            let (da, db) = (a.1 - centre, b.1 - centre);
+            da[1].atan2(da[0]).total_cmp(&db[1].atan2(db[0])).then(a.0.cmp(&b.0))
+        });
+        for k in 0..ring.len() {
+            let (a, b) = (&ring[k], &ring[(k + 1) % ring.len()]);
+            let gap = (b.1 - a.1).norm() - a.3 - b.3;
+            if gap > rule.max_gap {
+                let spec = ParticleSpec::new(rule.kind, 0.5 * (a.1 + b.1))
+                    .with_velocity(0.5 * (a.2 + b.2))
+                    .with_radius(rule.radius)
+                    .in_cell(cell);
+                edits.spawn(a.0.min(b.0), spec);
+            }
+        }
+    }
+}
+
+/// Adds the rule to a simulation (2D only; other dimensions are refused).
+pub fn install<const D: usize>(
+    builder: &mut SimBuilder<D>,
+    params: &Params,
+    path: &str,
+    when: RuleWhen,
+    kinds: &KindRegistry,
+) -> Result<(), SceneError> {
+    builder.insert_resource(MembraneInsertion::new(params, path, kinds, D)?);
+    builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), when, insert::<D>);
+    Ok(())
+}
+
+/// Registers the rule under [`NAME`].
+pub fn register<const D: usize>(registry: &mut RuleRegistry<D>) {
+    registry.register(NAME, install::<D>);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A ring of `n` membrane particles with one neighbour pair pulled `extra`
+    /// apart, held fixed so that only the rule acts.
+    fn ring(n: usize, extra: Real) -> Sim<2, PaperLaw> {
+        let mut kinds = KindRegistry::paper();
+        let m = kinds.id("M").unwrap();
+        let mut k = kinds.get(m).clone();
+        k.fixed = true;
+        kinds.update(m, k).unwrap();
+        let mut b = SimBuilder::<2>::new().kinds(kinds.clone()).threads(1).time_step(TimeStepPolicy::fixed(1e-6));
+        let radius = n as Real * 0.3e-6 / std::f64::consts::TAU;
+        for i in 0..n {
+            // the last particle is rotated `extra` along the ring, opening the gap to the first
+            let a = std::f64::consts::TAU * i as Real / n as Real - if i == n - 1 { extra / radius } else { 0.0 };
+            b.add_particle(
+                ParticleSpec::new(m, Vector::<2>::new(radius * a.cos(), radius * a.sin())).in_cell(CellId(2)),
+            );
+        }
+        let params: Params = serde_json::from_str("{}").unwrap();
+        install(&mut b, &params, "rules[0].params", RuleWhen::default(), &kinds).unwrap();
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn a_wide_gap_gets_one_particle_at_its_midpoint() {
+        // touching neighbours (gap ~0): nothing to insert
+        let mut closed = ring(30, 0.0);
+        closed.run_steps(2).unwrap();
+        assert_eq!(closed.particles().len(), 30);
+        // one gap opened by 0.2 um (> half the 0.3 um diameter): one insertion
+        let mut open = ring(30, 0.2e-6);
+        let before = open.particles();
+        open.run_steps(2).unwrap();
+        let after = open.particles();
+        assert_eq!(after.len(), 31, "one insertion, and the filled gap is now narrow");
+        let new = after.iter().find(|p| p.id == ParticleId(30)).unwrap();
+        let mid = 0.5 * (before[0].position + before[29].position);
+        assert!((new.position - mid).norm() < 1e-15);
+        assert_eq!(new.radius, 0.15e-6);
+    }
+
+    #[test]
+    fn three_d_is_refused_with_the_field() {
+        let kinds = KindRegistry::paper();
+        let params: Params = serde_json::from_str("{}").unwrap();
+        let e = MembraneInsertion::new(&params, "rules[1].params", &kinds, 3).unwrap_err();
+        assert_eq!(e.path, "rules[1].rule");
+        let mut b = SimBuilder::<3>::new();
+        assert!(install(&mut b, &params, "rules[1].params", RuleWhen::default(), &kinds).is_err());
+    }
+}
