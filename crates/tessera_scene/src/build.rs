@@ -392,6 +392,7 @@ fn engine_error(e: BuildError, pair_base: usize) -> SceneError {
             format!("{dt:e}"),
             format!("must not exceed the critical step {critical:.4e} s (set by {source_text})"),
         ),
+        BuildError::Schedule(e) => SceneError::message("rules", format!("the rules' systems cannot be ordered: {e}")),
         BuildError::Unconstrained => SceneError::message(
             "numerics.time_step",
             "nothing constrains an automatic step (no interacting particles); give numerics.time_step.dt",

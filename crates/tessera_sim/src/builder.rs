@@ -135,6 +135,9 @@ pub enum BuildError {
     /// Nothing constrains an automatic step.
     #[error("time_step: nothing constrains an automatic step (no interacting particles); give a fixed dt")]
     Unconstrained,
+    /// The systems added by plugins or rules cannot be ordered.
+    #[error("systems: {0}")]
+    Schedule(String),
 }
 
 /// Extends a simulation under construction: adds systems, resources, kinds.
@@ -267,8 +270,15 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         self
     }
 
-    pub(crate) fn record_rule(&mut self, rule: RuleRecord) {
+    /// Records a rule; returns its slot (the number of rules before it).
+    pub(crate) fn record_rule(&mut self, rule: RuleRecord) -> usize {
         self.rules.push(rule);
+        self.rules.len() - 1
+    }
+
+    /// Changes the step schedule (set ordering) when the simulation is built.
+    pub(crate) fn configure_schedule(&mut self, f: impl FnOnce(&mut Schedule) + 'static) {
+        self.deferred.push(Box::new(move |_, schedule| f(schedule)));
     }
 
     /// Worker threads (0: one per core).
@@ -542,6 +552,10 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         ));
         for deferred in self.deferred {
             deferred(&mut world, &mut schedule);
+        }
+        // a user's systems with ambiguous order fail here, not at the first step
+        if let Err(e) = schedule.initialize(&mut world) {
+            return Err(BuildError::Schedule(e.to_string(schedule.graph(), &world)));
         }
         Ok(Sim::assemble(world, schedule, pool, critical, self.threads))
     }

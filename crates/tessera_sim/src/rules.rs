@@ -10,7 +10,7 @@
 
 use bevy_ecs::{
     resource::Resource,
-    schedule::IntoScheduleConfigs,
+    schedule::{IntoScheduleConfigs, SystemSet},
     system::{Res, ScheduleSystem},
 };
 use serde::{Deserialize, Serialize};
@@ -80,15 +80,54 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         when: RuleWhen,
         systems: impl IntoScheduleConfigs<ScheduleSystem, M> + 'static,
     ) -> &mut Self {
-        self.record_rule(RuleRecord { name: name.to_string(), parameters, when: when.clone() });
+        // rules run in the order they were added, each in its own slot: two rules
+        // that both ask for edits are then ordered, not ambiguous
+        let slot = self.record_rule(RuleRecord { name: name.to_string(), parameters, when: when.clone() });
         let condition = move |clock: Res<Clock>, phase: Res<CurrentPhase>| when.runs(clock.step, &phase.0);
-        self.add_systems(TesseraSet::Rules, systems.run_if(condition))
+        self.configure_schedule(move |schedule| {
+            schedule.configure_sets(RuleSlot(slot).in_set(TesseraSet::Rules));
+            if slot > 0 {
+                schedule.configure_sets(RuleSlot(slot).after(RuleSlot(slot - 1)));
+            }
+        });
+        self.add_systems(TesseraSet::Rules, systems.run_if(condition).in_set(RuleSlot(slot)))
     }
 }
+
+/// The place of the n-th rule in the Rules stage: rules run in the order added.
+#[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct RuleSlot(pub usize);
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn two_rules_asking_for_edits_are_ordered_not_ambiguous() {
+        use crate::Edits;
+        use bevy_ecs::system::ResMut;
+        fn ask(_: ResMut<Edits<2>>) {}
+        let kinds = tessera_core::KindRegistry::paper();
+        let c = kinds.id("C").unwrap();
+        let mut b = SimBuilder::<2>::new().threads(1);
+        b.add_particle(crate::ParticleSpec::new(c, tessera_core::Vector::<2>::zeros()));
+        b.add_rule("first", serde_json::Value::Null, RuleWhen::default(), ask);
+        b.add_rule("second", serde_json::Value::Null, RuleWhen::default(), ask);
+        let mut sim = b.build().expect("the schedule builds");
+        sim.step().unwrap();
+    }
+
+    #[test]
+    fn ambiguous_user_systems_are_a_build_error_not_a_panic() {
+        use crate::{BuildError, Edits};
+        use bevy_ecs::system::ResMut;
+        fn ask(_: ResMut<Edits<2>>) {}
+        fn ask_too(_: ResMut<Edits<2>>) {}
+        let mut b = SimBuilder::<2>::new().threads(1).time_step(crate::TimeStepPolicy::fixed(1e-6));
+        b.add_systems(TesseraSet::Rules, ask);
+        b.add_systems(TesseraSet::Rules, ask_too);
+        assert!(matches!(b.build(), Err(BuildError::Schedule(_))));
+    }
 
     #[test]
     fn runs_on_multiples_in_listed_phases() {
