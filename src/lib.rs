@@ -34,8 +34,8 @@ pub use tessera_spatial as spatial;
 pub mod prelude {
     pub use tessera_core::{
         CellId, CellMember, ContactForce, ExternalForce, Force, InstabilityError, InstabilityQuantity, Kind, KindId,
-        KindParams, KindRegistry, MICROMETRE, ParameterError, Particle, ParticleId, Position, Radius, Real, Vector,
-        Velocity,
+        KindParams, KindRegistry, MICROMETRE, PackSlot, ParameterError, Particle, ParticleId, Position, Radius, Real,
+        Vector, Velocity,
     };
     pub use tessera_integrate::{Guard, Integrator};
     pub use tessera_mechanics::{

@@ -15,5 +15,6 @@ mod hertz_collision;
 mod neighbours;
 mod oscillator;
 mod pair_law;
+mod sensing;
 mod structure;
 mod walls;

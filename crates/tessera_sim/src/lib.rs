@@ -23,6 +23,7 @@ mod builder;
 mod resources;
 mod rules;
 mod schedule;
+mod sensing;
 mod sim;
 mod state;
 mod structure;
@@ -32,6 +33,7 @@ pub use builder::{BuildError, ParticleSpec, Plugin, SimBuilder, TimeStep, TimeSt
 pub use resources::{Clock, Halt, Model, Packed, Settings, WallSet};
 pub use rules::{CurrentPhase, RuleBook, RuleRecord, RuleWhen, Seed};
 pub use schedule::TesseraSet;
+pub use sensing::{Neighbour, Sensing};
 pub use sim::{ForceBreakdown, ParticleSnapshot, Sim, SimError};
 pub use state::{RestoreError, SavedParticle, SimState};
 pub use structure::{Edit, Edits, NextParticleId};
