@@ -41,6 +41,15 @@ fn report<const D: usize>(scene: &Scene) -> Result<String, CliError> {
     }
     let _ =
         writeln!(out, "walls: {}", if plan.wall_names.is_empty() { "none".into() } else { plan.wall_names.join(", ") });
+    let rules: Vec<String> = scene
+        .rules
+        .iter()
+        .map(|r| {
+            let phases = if r.phases.is_empty() { "all phases".to_string() } else { r.phases.join(", ") };
+            format!("{} (every {} steps, {phases})", r.rule, r.every)
+        })
+        .collect();
+    let _ = writeln!(out, "rules: {}", if rules.is_empty() { "none".into() } else { rules.join("; ") });
     let dt = sim.dt();
     let _ = writeln!(out, "critical dt: {:.4e} s (set by {})", sim.critical_step().dt, sim.critical_step_source());
     let _ = writeln!(out, "chosen dt:   {dt:.4e} s");

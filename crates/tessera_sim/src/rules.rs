@@ -84,13 +84,15 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         // that both ask for edits are then ordered, not ambiguous
         let slot = self.record_rule(RuleRecord { name: name.to_string(), parameters, when: when.clone() });
         let condition = move |clock: Res<Clock>, phase: Res<CurrentPhase>| when.runs(clock.step, &phase.0);
+        let systems = systems.run_if(condition).in_set(RuleSlot(slot));
         self.configure_schedule(move |schedule| {
             schedule.configure_sets(RuleSlot(slot).in_set(TesseraSet::Rules));
             if slot > 0 {
                 schedule.configure_sets(RuleSlot(slot).after(RuleSlot(slot - 1)));
             }
+            schedule.add_systems(systems);
         });
-        self.add_systems(TesseraSet::Rules, systems.run_if(condition).in_set(RuleSlot(slot)))
+        self
     }
 }
 
