@@ -17,7 +17,7 @@ fn three<const D: usize>(v: &tessera_core::Vector<D>) -> [f64; 3] {
 
 /// The current state as a frame, by ascending particle id.
 pub fn frame<const D: usize, L: PairLaw>(sim: &mut Sim<D, L>) -> Frame {
-    let kinds: KindRegistry = sim.kinds().clone();
+    let colours: Vec<[u8; 3]> = sim.kinds().iter().map(|(_, k)| k.colour).collect();
     let world = sim.world_mut();
     let mut q = world.query::<(
         &Particle,
@@ -41,7 +41,7 @@ pub fn frame<const D: usize, L: PairLaw>(sim: &mut Sim<D, L>) -> Frame {
         f.velocity.push(three(&v.0));
         f.force.push(force.map_or([0.0; 3], |f| three(&f.0)));
         f.contact_force.push(contact.map_or(0.0, |c| c.0));
-        f.colour.push(kinds.try_get(k.0).map_or([128, 128, 128], |k| k.colour));
+        f.colour.push(colours.get(k.0.index()).copied().unwrap_or([128, 128, 128]));
     }
     f
 }

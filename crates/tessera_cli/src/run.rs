@@ -237,13 +237,26 @@ fn num(v: f64) -> String {
     format!("{v:e}")
 }
 
-fn record_rows<const D: usize>(
-    sim: &mut Sim<D, PaperLaw>,
-    plan: &Plan<D>,
-    walls: &[WallInfo<D>],
-    phase: &str,
-    out: &mut Outputs,
-) -> Vec<(String, f64)> {
+/// One row set of `metrics.csv`, `walls.csv` and `force_displacement.csv`, and
+/// the same values by name for `summary.json`.
+struct Measurement {
+    metrics: Vec<String>,
+    walls: Vec<Vec<String>>,
+    force: Vec<Vec<String>>,
+    named: Vec<(String, f64)>,
+}
+
+impl Measurement {
+    /// Appends the rows to the tables; returns the named values.
+    fn record(self, out: &mut Outputs) -> Vec<(String, f64)> {
+        out.metrics.push(self.metrics);
+        self.walls.into_iter().for_each(|r| out.walls.push(r));
+        self.force.into_iter().for_each(|r| out.force.push(r));
+        self.named
+    }
+}
+
+fn measure<const D: usize>(sim: &mut Sim<D, PaperLaw>, walls: &[WallInfo<D>], phase: &str) -> Measurement {
     let frame = observe::frame(sim);
     let masses: Vec<Real> = sim.kinds().iter().map(|(_, k)| if k.fixed { Real::INFINITY } else { k.mass }).collect();
     let clock = sim.clock();
@@ -256,9 +269,9 @@ fn record_rows<const D: usize>(
     let seepage: usize = cells.iter().map(|c| c.seepage).sum();
     let aspect = cells.iter().map(|c| c.aspect_ratio).fold(0.0, Real::max);
     row.extend([cells.len().to_string(), seepage.to_string(), num(aspect)]);
-    out.metrics.push(row);
-    let mut finals: Vec<(String, f64)> = metrics.iter().map(|(k, v)| (k.to_string(), *v)).collect();
-    finals.extend([
+    let mut m = Measurement { metrics: row, walls: Vec::new(), force: Vec::new(), named: Vec::new() };
+    m.named = metrics.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+    m.named.extend([
         ("cells".to_string(), cells.len() as f64),
         ("seepage".to_string(), seepage as f64),
         ("aspect_ratio_max".to_string(), aspect),
@@ -272,7 +285,7 @@ fn record_rows<const D: usize>(
         let normal_force = -force.dot(&info.normal);
         let t = travel(sim, info, i);
         let c = |v: &Vector<D>, d: usize| if d < D { num(v[d]) } else { num(0.0) };
-        out.walls.push(vec![
+        m.walls.push(vec![
             num(clock.time),
             clock.step.to_string(),
             info.name.clone(),
@@ -286,25 +299,24 @@ fn record_rows<const D: usize>(
             num(normal_force),
         ]);
         if info.moving {
-            let strain = info.reference_length.map_or(f64::NAN, |l| t / l);
-            out.force.push(vec![
+            let strain = info.reference_length.map(|l| t / l);
+            m.force.push(vec![
                 num(clock.time),
                 clock.step.to_string(),
                 info.name.clone(),
                 num(t),
-                if strain.is_nan() { String::new() } else { num(strain) },
+                strain.map_or(String::new(), num),
                 num(normal_force),
             ]);
-            if !strain.is_nan() {
-                finals.push((format!("wall.{}.strain", info.name), strain));
+            if let Some(strain) = strain {
+                m.named.push((format!("wall.{}.strain", info.name), strain));
             }
         }
-        finals.push((format!("wall.{}.travel_m", info.name), t));
-        finals.push((format!("wall.{}.normal_force_N", info.name), normal_force));
+        m.named.push((format!("wall.{}.travel_m", info.name), t));
+        m.named.push((format!("wall.{}.normal_force_N", info.name), normal_force));
     }
-    let _ = plan;
-    finals.push(("neighbour_entries".into(), sim.neighbour_entries() as f64));
-    finals
+    m.named.push(("neighbour_entries".into(), sim.neighbour_entries() as f64));
+    m
 }
 
 /// The header of `cells.csv`: counts by kind, then the measurements.
@@ -442,7 +454,6 @@ fn run_in<const D: usize>(
     };
     let (mut phase_index, mut phase_start_step, mut phase_start_time, mut previous_wall_time) = (0, 0, 0.0, 0.0);
     let mut resumed_mid_phase = false;
-    let mut finals: Vec<(String, f64)> = Vec::new();
     let mut phase_log: Vec<Value> = Vec::new();
     if let Some(cp) = &checkpoint {
         sim.restore_state(&cp.state).map_err(|e| CliError::BadInput(format!("--resume: {e}")))?;
@@ -471,7 +482,7 @@ fn run_in<const D: usize>(
         resumed_mid_phase = true;
         tracing::info!(step = cp.state.step, "resumed from checkpoint");
     } else {
-        finals = record_rows(&mut sim, &plan, &walls, &plan.phases[0].name, &mut out);
+        measure(&mut sim, &walls, &plan.phases[0].name).record(&mut out);
         if plan.frames.is_some() {
             write_frame(&mut sim, &mut out)?;
         }
@@ -525,7 +536,7 @@ fn run_in<const D: usize>(
             }
             let clock = sim.clock();
             if plan.metrics.due(clock.step, before, clock.time) {
-                finals = record_rows(&mut sim, &plan, &walls, &phase.name, &mut out);
+                measure(&mut sim, &walls, &phase.name).record(&mut out);
             }
             if plan.frames.is_some_and(|f| f.due(clock.step, before, clock.time)) {
                 write_frame(&mut sim, &mut out)?;
@@ -575,7 +586,9 @@ fn run_in<const D: usize>(
 
     let clock = sim.clock();
     let wall_time = previous_wall_time + started.elapsed().as_secs_f64();
-    if interrupted {
+    if failure.is_none() {
+        // an unstable state is never checkpointed; a finished run's checkpoint
+        // resumes into the same ending
         write_checkpoint(
             &sim,
             &scene_value,
@@ -587,27 +600,16 @@ fn run_in<const D: usize>(
     }
     // the final state (the last good one when the run went unstable)
     let last_phase = plan.phases.get(phase_index.min(plan.phases.len() - 1)).map_or("", |p| p.name.as_str());
+    let last = measure(&mut sim, &walls, last_phase);
+    let finals = last.named.clone();
     if out.metrics.rows().last().is_none_or(|r| r[1] != clock.step.to_string()) {
-        finals = record_rows(&mut sim, &plan, &walls, last_phase, &mut out);
-    } else if finals.is_empty() {
-        finals = record_rows(&mut sim, &plan, &walls, last_phase, &mut out);
-        out.metrics.truncate(out.metrics.len() - 1);
+        last.record(&mut out);
     }
     if plan.frames.is_some() && out.frames.last().is_none_or(|f| f.0 != clock.time) {
         write_frame(&mut sim, &mut out)?;
     }
     write_picture(&mut sim, &plan, &dir.join("final.png"))?;
     write_force_plot(&out, dir)?;
-    if !interrupted && failure.is_none() {
-        write_checkpoint(
-            &sim,
-            &scene_value,
-            (phase_index, phase_start_step, phase_start_time),
-            &phase_log,
-            &mut out,
-            wall_time,
-        )?;
-    }
     out.flush()?;
 
     let status = if failure.is_some() {

@@ -705,9 +705,7 @@ fn particles<const D: usize>(scene: &Scene, kinds: &KindRegistry) -> Result<Vec<
                 if (0..D).any(|d| !(max[d] > min[d])) {
                     return Err(err(format!("{path}.max"), list(&rb.max), "must exceed `min` on every axis"));
                 }
-                if rb.count == 0 || u64::from(rb.count) > MAX_PARTICLES {
-                    return Err(err(format!("{path}.count"), rb.count, format!("must lie in [1, {MAX_PARTICLES}]")));
-                }
+                random_count(&path, rb.count)?;
                 let r = radius(format!("{path}.radius"), rb.radius)?;
                 let r_kind = r.unwrap_or(kinds.get(kind).radius);
                 let d_min = match rb.min_distance {
@@ -729,9 +727,7 @@ fn particles<const D: usize>(scene: &Scene, kinds: &KindRegistry) -> Result<Vec<
                 if !(rb.inner_radius >= 0.0 && rb.inner_radius < outer) {
                     return Err(err(format!("{path}.inner_radius"), rb.inner_radius, "must lie in [0, radius)"));
                 }
-                if rb.count == 0 || u64::from(rb.count) > MAX_PARTICLES {
-                    return Err(err(format!("{path}.count"), rb.count, format!("must lie in [1, {MAX_PARTICLES}]")));
-                }
+                random_count(&path, rb.count)?;
                 let r = radius(format!("{path}.particle_radius"), rb.particle_radius)?;
                 let d_min = min_distance(&path, rb.min_distance, r.unwrap_or(kinds.get(kind).radius))?;
                 let placed =
@@ -867,6 +863,14 @@ fn fill_shell<const D: usize>(
     };
     let corner = Vector::<D>::repeat(outer);
     random_region::<D>(seed, stream, (centre - corner, centre + corner), inside, count, d_min)
+}
+
+/// Checks the particle count of a random builder.
+fn random_count(path: &str, count: u32) -> Result<(), SceneError> {
+    if count == 0 || u64::from(count) > MAX_PARTICLES {
+        return Err(err(format!("{path}.count"), count, format!("must lie in [1, {MAX_PARTICLES}]")));
+    }
+    Ok(())
 }
 
 fn min_distance(path: &str, given: Option<f64>, particle_radius: Real) -> Result<Real, SceneError> {
