@@ -17,7 +17,7 @@
 
 use std::collections::BTreeMap;
 
-use tessera_core::{KindId, Real, Vector};
+use tessera_core::{KindId, KindRegistry, Real, Vector};
 
 /// Which kinds bound which compartments.
 #[derive(Clone, Debug, PartialEq)]
@@ -30,6 +30,26 @@ pub struct Anatomy {
     pub nuclear_membrane: Option<KindId>,
     /// The kinds that belong inside the nuclear membrane (N).
     pub nucleus: Vec<KindId>,
+}
+
+impl Anatomy {
+    /// The paper's anatomy (M around C, NM around N), for the kinds a registry has.
+    ///
+    /// ```
+    /// use tessera_cells::Anatomy;
+    /// let kinds = tessera_core::KindRegistry::paper();
+    /// let a = Anatomy::paper(&kinds);
+    /// assert_eq!(a.membrane, kinds.id("M"));
+    /// assert_eq!(a.nucleus, vec![kinds.id("N").unwrap()]);
+    /// ```
+    pub fn paper(kinds: &KindRegistry) -> Self {
+        Self {
+            membrane: kinds.id("M"),
+            interior: kinds.id("C").into_iter().collect(),
+            nuclear_membrane: kinds.id("NM"),
+            nucleus: kinds.id("N").into_iter().collect(),
+        }
+    }
 }
 
 /// The basement membranes of a state.
@@ -78,6 +98,11 @@ pub struct CellMeasure<const D: usize> {
     /// sphere); 0 without a membrane. Over twice the membrane radius, the
     /// membrane is stretched: its tension.
     pub membrane_spacing: Real,
+    /// Membrane strain: the spacing over the membrane particles' mean diameter,
+    /// less 1 (0 at touching, > 0 stretched, < 0 compressed; 0 without a
+    /// membrane). The paper stops growth at a membrane-tension threshold; with
+    /// the ring's pair law the tension is a function of this strain.
+    pub membrane_strain: Real,
 }
 
 /// An outline of one membrane, for inside tests and sizes.
@@ -243,6 +268,11 @@ pub fn measure<const D: usize>(
             }
             let centroid = idx.iter().fold(Vector::<D>::zeros(), |a, &i| a + view.position[i]) / idx.len() as Real;
             let membrane = of_kind(anatomy.membrane);
+            let membrane_radius = {
+                let r: Vec<Real> =
+                    idx.iter().filter(|&&i| Some(view.kind[i]) == anatomy.membrane).map(|&i| view.radius[i]).collect();
+                r.iter().sum::<Real>() / r.len().max(1) as Real
+            };
             let outer = Outline::new(membrane.clone());
             let inner = Outline::new(of_kind(anatomy.nuclear_membrane));
             let outside = |outline: &Option<Outline<D>>, kinds: &[KindId]| {
@@ -260,6 +290,8 @@ pub fn measure<const D: usize>(
                 .filter(|&&i| Some(view.kind[i]) == anatomy.membrane)
                 .filter(|&&i| basement_gap(&view.position[i], view.radius[i], basement) <= view.radius[i])
                 .count();
+            let membrane_spacing =
+                outer.as_ref().map_or(0.0, |o| if D == 2 { o.share() } else { (o.share() / 0.75f64.sqrt()).sqrt() });
             CellMeasure {
                 cell,
                 count,
@@ -269,9 +301,12 @@ pub fn measure<const D: usize>(
                 height: hi - lo,
                 basement_contact: outer.as_ref().map_or(0.0, |o| touching as Real * o.share()),
                 seepage,
-                membrane_spacing: outer
-                    .as_ref()
-                    .map_or(0.0, |o| if D == 2 { o.share() } else { (o.share() / 0.75f64.sqrt()).sqrt() }),
+                membrane_spacing,
+                membrane_strain: if membrane_spacing > 0.0 && membrane_radius > 0.0 {
+                    membrane_spacing / (2.0 * membrane_radius) - 1.0
+                } else {
+                    0.0
+                },
             }
         })
         .collect()
@@ -336,7 +371,10 @@ mod tests {
         let cells = measure(&view, &anatomy, &floor, 2);
         assert_eq!(cells.len(), 1);
         assert_eq!(cells[0].seepage, 2);
-        assert!((cells[0].membrane_spacing - 2.0 * 5.0 * (std::f64::consts::PI / 60.0).sin()).abs() < 1e-12);
+        let chord = 2.0 * 5.0 * (std::f64::consts::PI / 60.0).sin();
+        assert!((cells[0].membrane_spacing - chord).abs() < 1e-12);
+        // the chord over the particles' diameter 0.2, less one
+        assert!((cells[0].membrane_strain - (chord / 0.2 - 1.0)).abs() < 1e-12);
         assert_eq!(cells[0].count[&m], 60);
         assert!((cells[0].aspect_ratio - 1.0).abs() < 1e-9);
         assert!((cells[0].height - 10.2).abs() < 1e-9, "{}", cells[0].height);

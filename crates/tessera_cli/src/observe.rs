@@ -1,7 +1,7 @@
 //! What the run reads off a simulation for its outputs: frames, pictures and
 //! metrics, all in ascending particle id (independent of the packed order).
 
-use tessera_core::{CellMember, ContactForce, Force, Kind, KindRegistry, Particle, Position, Radius, Real, Velocity};
+use tessera_core::{CellMember, ContactForce, Force, Kind, Particle, Position, Radius, Real, Velocity};
 use tessera_io::{Disc, Frame, PictureInput, WallMark, category_colour, sequential_colour};
 use tessera_mechanics::PairLaw;
 use tessera_scene::ColourBy;
@@ -92,17 +92,6 @@ pub fn metrics(frame: &Frame, masses: &[Real]) -> Vec<(&'static str, f64)> {
     vec![("kinetic_energy_J", kinetic), ("max_speed_m_per_s", max_speed), ("max_contact_force_N", max_contact)]
 }
 
-/// The paper's anatomy (M around C, NM around N) for the kinds this scene has.
-pub fn paper_anatomy(kinds: &KindRegistry) -> tessera_cells::Anatomy {
-    let id = |name: &str| kinds.id(name);
-    tessera_cells::Anatomy {
-        membrane: id("M"),
-        interior: id("C").into_iter().collect(),
-        nuclear_membrane: id("NM"),
-        nucleus: id("N").into_iter().collect(),
-    }
-}
-
 /// Every cell's measurements in a frame; basement membranes are the walls and
 /// particles of kind `BM`.
 pub fn cells<const D: usize, L: PairLaw>(sim: &Sim<D, L>, frame: &Frame) -> Vec<tessera_cells::CellMeasure<D>> {
@@ -126,5 +115,5 @@ pub fn cells<const D: usize, L: PairLaw>(sim: &Sim<D, L>, frame: &Frame) -> Vec<
             .collect(),
     };
     let view = tessera_cells::ParticleView { position: &position, radius: &frame.radius, kind: &kind, cell: &cell };
-    tessera_cells::measure(&view, &paper_anatomy(kinds), &basement, D)
+    tessera_cells::measure(&view, &tessera_cells::Anatomy::paper(kinds), &basement, D)
 }

@@ -325,7 +325,7 @@ fn cells_header<const D: usize>(sim: &Sim<D, PaperLaw>) -> Vec<String> {
     h.extend(sim.kinds().iter().map(|(_, k)| format!("n_{}", k.name)));
     h.extend(["centroid_x_m", "centroid_y_m", "centroid_z_m"].map(String::from));
     let (size, contact) = if D == 2 { ("area_m2", "bm_contact_length_m") } else { ("volume_m3", "bm_contact_area_m2") };
-    h.extend([size, "aspect_ratio", "height_m", contact, "seepage"].map(String::from));
+    h.extend([size, "aspect_ratio", "height_m", contact, "seepage", "membrane_strain"].map(String::from));
     h
 }
 
@@ -336,7 +336,14 @@ fn record_cells<const D: usize>(sim: &Sim<D, PaperLaw>, frame: &tessera_io::Fram
         let mut row = vec![num(clock.time), clock.step.to_string(), c.cell.to_string()];
         row.extend((0..kinds).map(|k| c.count.get(&tessera_core::KindId(k as u16)).copied().unwrap_or(0).to_string()));
         row.extend((0..3).map(|d| num(if d < D { c.centroid[d] } else { 0.0 })));
-        row.extend([num(c.size), num(c.aspect_ratio), num(c.height), num(c.basement_contact), c.seepage.to_string()]);
+        row.extend([
+            num(c.size),
+            num(c.aspect_ratio),
+            num(c.height),
+            num(c.basement_contact),
+            c.seepage.to_string(),
+            num(c.membrane_strain),
+        ]);
         out.cells.push(row);
     }
 }

@@ -101,6 +101,18 @@ const CASES: &[(&str, &[&str], &str)] = &[
         &["rules=[{\"rule\": \"growth_division\", \"params\": {\"rate\": 1e-6}, \"phases\": [\"grow\"]}]"],
         "rules[0].phases[0]",
     ),
+    (
+        "rule on an unknown kind",
+        &["rules=[{\"rule\": \"growth_division\", \"params\": {\"rate\": 1e-6}, \"kinds\": [\"Q\"]}]"],
+        "rules[0].kinds[0]",
+    ),
+    (
+        "rule narrowed to kinds it never acts on",
+        &[
+            "rules=[{\"rule\": \"contact_switch\", \"params\": {\"from\": \"C\", \"to\": \"N\", \"threshold\": 0}, \"kinds\": [\"M\"]}]",
+        ],
+        "rules[0].params.from",
+    ),
 ];
 
 #[test]

@@ -472,7 +472,15 @@ pub fn prepare_with<const D: usize>(scene: &Scene, rules: &RuleRegistry<D>) -> R
                 return Err(err(format!("{path}.phases[{k}]"), format!("{phase:?}"), "names no protocol phase"));
             }
         }
-        let when = RuleWhen { every: entry.every, phases: entry.phases.clone() };
+        let mut on = Vec::new();
+        for (k, name) in entry.kinds.iter().enumerate() {
+            on.push(
+                kinds
+                    .id(name)
+                    .ok_or_else(|| err(format!("{path}.kinds[{k}]"), format!("{name:?}"), "names no kind"))?,
+            );
+        }
+        let when = RuleWhen { every: entry.every, phases: entry.phases.clone(), kinds: on };
         install(&entry.params, &format!("{path}.params"), when, &kinds, &mut builder)?;
     }
 

@@ -587,6 +587,9 @@ pub struct RuleEntry {
     /// The protocol phases in which the rule runs; empty for all.
     #[serde(default)]
     pub phases: Vec<String>,
+    /// The kinds the rule acts on; empty for all the kinds its parameters name.
+    #[serde(default)]
+    pub kinds: Vec<String>,
 }
 
 fn empty_object() -> serde_json::Value {

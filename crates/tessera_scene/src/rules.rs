@@ -2,7 +2,7 @@
 //! function that reads its parameters and installs it into a simulation.
 
 use serde::de::DeserializeOwned;
-use tessera_core::KindRegistry;
+use tessera_core::{KindId, KindRegistry};
 use tessera_sim::{RuleWhen, SimBuilder};
 
 use crate::SceneError;
@@ -88,4 +88,23 @@ pub fn rule_params<P: DeserializeOwned>(params: &serde_json::Value, path: &str) 
         let full = if inner == "." { path.to_string() } else { format!("{path}.{inner}") };
         SceneError::message(full, e.into_inner().to_string())
     })
+}
+
+/// Checks that a rule narrowed to some kinds (`rules[i].kinds`) still acts on
+/// `kind`, which its parameter at `field` named `name`.
+///
+/// ```
+/// use tessera_core::KindId;
+/// use tessera_sim::RuleWhen;
+/// let when = RuleWhen { kinds: vec![KindId(0)], ..RuleWhen::default() };
+/// assert!(tessera_scene::acts_on(&when, KindId(0), "rules[0].params.from", "M").is_ok());
+/// let e = tessera_scene::acts_on(&when, KindId(1), "rules[0].params.from", "C").unwrap_err();
+/// assert!(e.to_string().starts_with("rules[0].params.from"));
+/// ```
+pub fn acts_on(when: &RuleWhen, kind: KindId, field: &str, name: &str) -> Result<(), SceneError> {
+    if when.acts_on(kind) {
+        Ok(())
+    } else {
+        Err(SceneError::new(field, format!("{name:?}"), "is not among the rule's kinds: the rule would never act"))
+    }
 }

@@ -19,8 +19,9 @@ use tessera_spatial::{SkinTracker, VerletList};
 
 use crate::{
     Sim, TesseraSet,
+    cell_sensing::{CellAggregates, CellSensingWhen},
     resources::{Clock, Halt, Model, Neighbourhood, Packed, Settings, WallSet},
-    rules::{CurrentPhase, RuleBook, RuleRecord, Seed},
+    rules::{CurrentPhase, RuleBook, RuleRecord, RuleWhen, Seed},
     schedule::step_schedule,
     structure::{self, Edits, NextParticleId},
     systems,
@@ -179,6 +180,7 @@ pub struct SimBuilder<const D: usize, L: PairLaw = PaperLaw> {
     walls: Vec<Wall<D>>,
     deferred: Vec<Deferred>,
     rules: Vec<RuleRecord>,
+    pub(crate) cell_sensing: Vec<RuleWhen>,
     seed: u64,
 }
 
@@ -213,6 +215,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
             walls: Vec::new(),
             deferred: Vec::new(),
             rules: Vec::new(),
+            cell_sensing: Vec::new(),
             seed: 0,
         }
     }
@@ -491,6 +494,10 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         world.insert_resource(Seed(self.seed));
         world.insert_resource(CurrentPhase::default());
         world.insert_resource(RuleBook(self.rules));
+        if !self.cell_sensing.is_empty() {
+            world.insert_resource(CellSensingWhen(self.cell_sensing));
+            world.insert_resource(CellAggregates::<D>::default());
+        }
         world.insert_resource(settings);
         world.insert_resource(model);
 

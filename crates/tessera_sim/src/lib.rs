@@ -20,6 +20,7 @@
 //! ```
 
 mod builder;
+mod cell_sensing;
 mod resources;
 mod rules;
 mod schedule;
@@ -30,6 +31,7 @@ mod structure;
 mod systems;
 
 pub use builder::{BuildError, ParticleSpec, Plugin, SimBuilder, TimeStep, TimeStepPolicy};
+pub use cell_sensing::CellAggregates;
 pub use resources::{Clock, Halt, Model, Packed, Settings, WallSet};
 pub use rules::{CurrentPhase, RuleBook, RuleRecord, RuleWhen, Seed};
 pub use schedule::TesseraSet;

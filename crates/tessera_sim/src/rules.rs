@@ -2,7 +2,8 @@
 //!
 //! A rule is a set of systems in the [`TesseraSet::Rules`] stage that sense the
 //! world read-only and ask for changes through [`crate::Edits`]. [`RuleWhen`]
-//! limits a rule to some protocol phases and to every n-th step; [`Seed`] is the
+//! limits a rule to some protocol phases, to every n-th step and to some
+//! kinds (a rule checks [`RuleWhen::acts_on`] for the kinds it acts on); [`Seed`] is the
 //! scene's seed, from which a rule derives its random streams
 //! (`tessera_core::rng::stream(seed, particle or cell id, step, purpose)`).
 //! Every rule added through [`crate::SimBuilder::add_rule`] is recorded with its
@@ -16,6 +17,7 @@ use bevy_ecs::{
 use serde::{Deserialize, Serialize};
 
 use crate::{TesseraSet, builder::SimBuilder, resources::Clock};
+use tessera_core::KindId;
 use tessera_mechanics::PairLaw;
 
 /// The scene's seed.
@@ -26,18 +28,22 @@ pub struct Seed(pub u64);
 #[derive(Resource, Clone, Debug, Default, PartialEq, Eq)]
 pub struct CurrentPhase(pub String);
 
-/// When a rule runs: every `every` steps, in the phases listed (all when empty).
+/// When and on what a rule runs: every `every` steps, in the phases listed
+/// (all when empty), on the kinds listed (all when empty).
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RuleWhen {
     /// Run at steps that are multiples of this (>= 1).
     pub every: u64,
     /// The phases in which the rule runs; empty for all.
     pub phases: Vec<String>,
+    /// The kinds the rule acts on; empty for all.
+    #[serde(default)]
+    pub kinds: Vec<KindId>,
 }
 
 impl Default for RuleWhen {
     fn default() -> Self {
-        Self { every: 1, phases: Vec::new() }
+        Self { every: 1, phases: Vec::new(), kinds: Vec::new() }
     }
 }
 
@@ -45,6 +51,16 @@ impl RuleWhen {
     /// Whether the rule runs at `step` in `phase`.
     pub fn runs(&self, step: u64, phase: &str) -> bool {
         step.is_multiple_of(self.every.max(1)) && (self.phases.is_empty() || self.phases.iter().any(|p| p == phase))
+    }
+
+    /// Whether the rule may act on particles of `kind`.
+    pub fn acts_on(&self, kind: KindId) -> bool {
+        self.kinds.is_empty() || self.kinds.contains(&kind)
+    }
+
+    /// Every `every` steps, in all phases, on all kinds.
+    pub fn every(every: u64) -> Self {
+        Self { every, ..Self::default() }
     }
 }
 
@@ -71,7 +87,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
     /// use tessera_sim::{RuleWhen, SimBuilder};
     /// fn sense() {}
     /// let mut b = SimBuilder::<2>::new();
-    /// b.add_rule("sense", serde_json::json!({}), RuleWhen { every: 10, phases: vec![] }, sense);
+    /// b.add_rule("sense", serde_json::json!({}), RuleWhen::every(10), sense);
     /// ```
     pub fn add_rule<M>(
         &mut self,
@@ -133,8 +149,10 @@ mod tests {
 
     #[test]
     fn runs_on_multiples_in_listed_phases() {
-        let w = RuleWhen { every: 5, phases: vec!["grow".into()] };
+        let w = RuleWhen { every: 5, phases: vec!["grow".into()], kinds: vec![KindId(2)] };
         assert!(w.runs(10, "grow"));
+        assert!(w.acts_on(KindId(2)) && !w.acts_on(KindId(1)));
+        assert!(RuleWhen::default().acts_on(KindId(1)));
         assert!(!w.runs(11, "grow"));
         assert!(!w.runs(10, "relax"));
         assert!(RuleWhen::default().runs(7, "anything"));

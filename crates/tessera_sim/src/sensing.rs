@@ -5,12 +5,20 @@
 //! its own. It sees the pairs the neighbour list holds: kinds that interact
 //! (Table 1, or the scene's matrix), within their interaction range plus the
 //! skin. Its state is that of the end of the previous step, the same state the
-//! components hold when rules run.
+//! components hold when rules run. A rule that asked for cell sensing
+//! ([`crate::SimBuilder::sense_cells`]) also sees each cell's aggregates
+//! (membrane strain, area or volume, centroid, basement contact...) and the
+//! cells it touches.
 
 use bevy_ecs::system::{Res, SystemParam};
 use tessera_core::{CellId, KindId, PackSlot, ParticleId, Real, Vector};
 
-use crate::resources::{Neighbourhood, Packed};
+use tessera_cells::CellMeasure;
+
+use crate::{
+    cell_sensing::CellAggregates,
+    resources::{Neighbourhood, Packed},
+};
 
 /// One neighbour of a particle, as a rule sees it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -56,6 +64,7 @@ pub struct Neighbour<const D: usize> {
 pub struct Sensing<'w, const D: usize> {
     packed: Res<'w, Packed<D>>,
     hood: Res<'w, Neighbourhood<D>>,
+    cells: Option<Res<'w, CellAggregates<D>>>,
 }
 
 impl<const D: usize> Sensing<'_, D> {
@@ -88,5 +97,17 @@ impl<const D: usize> Sensing<'_, D> {
                 })
             })
             .collect()
+    }
+
+    /// The aggregates of `cell` (None when no rule asked for cell sensing, or
+    /// the cell has no particles).
+    pub fn cell(&self, cell: CellId) -> Option<&CellMeasure<D>> {
+        self.cells.as_ref().and_then(|c| c.cell(cell))
+    }
+
+    /// The cells whose particles come within `max_gap` (m) of `cell`'s, in id
+    /// order (empty without cell sensing).
+    pub fn touching(&self, cell: CellId, max_gap: Real) -> Vec<CellId> {
+        self.cells.as_ref().map(|c| c.touching(cell, max_gap)).unwrap_or_default()
     }
 }

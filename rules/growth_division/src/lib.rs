@@ -7,7 +7,8 @@
 //! kind's radius and a daughter of that radius appears beside it, offset in a
 //! random direction by `offset` x R, so the two never coincide. Growth stops in a
 //! cell once its membrane is stretched: when the mean spacing of its membrane
-//! particles exceeds (1 + `max_membrane_strain`) x the membrane diameter.
+//! particles exceeds (1 + `max_membrane_strain`) x their diameter (the cell's
+//! `membrane_strain` aggregate, sensed through `Sensing::cell`).
 //!
 //! Scene use:
 //!
@@ -23,7 +24,6 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
-use tessera::cells::{Anatomy, Basement, ParticleView, measure};
 use tessera::core::rng;
 use tessera::ecs::{
     resource::Resource,
@@ -31,7 +31,7 @@ use tessera::ecs::{
 };
 use tessera::prelude::*;
 use tessera::scene::{RuleRegistry, SceneError};
-use tessera::sim::{Clock, Edits, RuleWhen, Seed, Settings};
+use tessera::sim::{Clock, Edits, RuleWhen, Seed, Sensing, Settings};
 
 /// The name scenes use.
 pub const NAME: &str = "growth_division";
@@ -89,8 +89,6 @@ pub struct GrowthDivision {
     pub offset: Real,
     /// Membrane strain at which a cell stops growing.
     pub max_membrane_strain: Option<Real>,
-    /// The membrane kind and its radius (for the strain), if the scene has one.
-    pub membrane: Option<(KindId, Real)>,
     /// Steps between runs of the rule.
     pub every: u64,
     /// Cells that reached the strain threshold (they never restart).
@@ -136,7 +134,6 @@ impl GrowthDivision {
                 }
             }
         }
-        let membrane = kinds.id("M").map(|m| (m, kinds.get(m).radius));
         let mut targets = BTreeMap::new();
         for (name, &n) in &params.targets {
             let id = kinds.id(name).ok_or_else(|| {
@@ -150,7 +147,6 @@ impl GrowthDivision {
             division_ratio: params.division_ratio,
             offset: params.offset,
             max_membrane_strain: params.max_membrane_strain,
-            membrane,
             every: every.max(1),
             stopped: BTreeSet::new(),
             targets,
@@ -176,27 +172,6 @@ type Particles<'w, 's, const D: usize> = Query<
     (&'static Particle, &'static Kind, &'static Position<D>, &'static Radius, Option<&'static CellMember>),
 >;
 
-/// Cells whose membrane is stretched past the threshold now.
-fn stretched<const D: usize>(rule: &GrowthDivision, particles: &Particles<D>) -> Vec<u64> {
-    let (Some(limit), Some((m, r_m))) = (rule.max_membrane_strain, rule.membrane) else { return Vec::new() };
-    let (mut position, mut radius, mut kind, mut cell) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    for (_, k, x, r, c) in particles.iter() {
-        if k.0 == m {
-            position.push(x.0);
-            radius.push(r.0);
-            kind.push(k.0);
-            cell.push(c.map(|c| c.0.0));
-        }
-    }
-    let anatomy = Anatomy { membrane: Some(m), interior: vec![], nuclear_membrane: None, nucleus: vec![] };
-    let view = ParticleView { position: &position, radius: &radius, kind: &kind, cell: &cell };
-    measure(&view, &anatomy, &Basement::default(), D)
-        .into_iter()
-        .filter(|c| c.membrane_spacing > (1.0 + limit) * 2.0 * r_m)
-        .map(|c| c.cell)
-        .collect()
-}
-
 /// The rule's system: grow, divide, stop when stretched.
 #[allow(clippy::too_many_arguments)]
 pub fn grow_and_divide<const D: usize>(
@@ -205,10 +180,16 @@ pub fn grow_and_divide<const D: usize>(
     clock: Res<Clock>,
     seed: Res<Seed>,
     mut edits: ResMut<Edits<D>>,
+    sensing: Sensing<D>,
     particles: Particles<D>,
 ) {
-    for cell in stretched(&rule, &particles) {
-        rule.stopped.insert(cell);
+    if let Some(limit) = rule.max_membrane_strain {
+        let cells: BTreeSet<u64> = particles.iter().filter_map(|(.., c)| c.map(|c| c.0.0)).collect();
+        for cell in cells {
+            if sensing.cell(CellId(cell)).is_some_and(|m| m.membrane_strain > limit) {
+                rule.stopped.insert(cell);
+            }
+        }
     }
     let growth = rule.rate * settings.dt * rule.every as Real;
     // particles per (cell, kind) now, counting the divisions asked for this run
@@ -252,7 +233,18 @@ pub fn install<const D: usize>(
     when: RuleWhen,
     kinds: &KindRegistry,
 ) -> Result<(), SceneError> {
-    let rule = GrowthDivision::new(params, path, kinds, when.every)?;
+    let mut rule = GrowthDivision::new(params, path, kinds, when.every)?;
+    rule.growing.retain(|k, _| when.acts_on(*k));
+    if rule.growing.is_empty() && !when.kinds.is_empty() {
+        return Err(SceneError::new(
+            format!("{path}.kinds"),
+            format!("{:?}", params.kinds),
+            "has none of the rule's kinds: the rule would never act",
+        ));
+    }
+    if rule.max_membrane_strain.is_some() {
+        builder.sense_cells(&when);
+    }
     builder.insert_resource(rule);
     let record = serde_json::to_value(params).unwrap_or_default();
     builder.add_rule(NAME, record, when, grow_and_divide::<D>);
@@ -275,7 +267,7 @@ mod tests {
         let mut b = SimBuilder::<2>::new().threads(1).seed(9).time_step(TimeStepPolicy::fixed(1e-6));
         b.add_particle(ParticleSpec::new(c, Vector::<2>::zeros()));
         let params = Params { kinds: vec!["C".into()], rate, ..serde_json::from_str(r#"{"rate": 1}"#).unwrap() };
-        install(&mut b, &params, "rules[0].params", RuleWhen { every, phases: vec![] }, &kinds).unwrap();
+        install(&mut b, &params, "rules[0].params", RuleWhen::every(every), &kinds).unwrap();
         (b.build().unwrap(), kinds.get(c).radius)
     }
 

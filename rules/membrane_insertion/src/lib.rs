@@ -134,7 +134,9 @@ pub fn install<const D: usize>(
     when: RuleWhen,
     kinds: &KindRegistry,
 ) -> Result<(), SceneError> {
-    builder.insert_resource(MembraneInsertion::new(params, path, kinds, D)?);
+    let rule = MembraneInsertion::new(params, path, kinds, D)?;
+    tessera::scene::acts_on(&when, rule.kind, &format!("{path}.kind"), &params.kind)?;
+    builder.insert_resource(rule);
     builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), when, insert::<D>);
     Ok(())
 }

@@ -119,7 +119,10 @@ pub fn install<const D: usize>(
     when: RuleWhen,
     kinds: &KindRegistry,
 ) -> Result<(), SceneError> {
-    builder.insert_resource(ContactSwitch::new(params, path, kinds)?);
+    let rule = ContactSwitch::new(params, path, kinds)?;
+    // a scene may narrow a rule to some kinds (`rules[i].kinds`): check yours
+    tessera::scene::acts_on(&when, rule.from, &format!("{path}.from"), &params.from)?;
+    builder.insert_resource(rule);
     builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), when, switch::<D>);
     Ok(())
 }
