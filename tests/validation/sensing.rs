@@ -111,6 +111,8 @@ fn a_rule_sees_its_cells_aggregates_and_the_cells_it_touches() {
     b.sense_cells(&when);
     b.insert_resource(CellLooks::default());
     b.add_rule("look", serde_json::Value::Null, when, look_at_cells);
+    // a user's own system in Rules may sense cells too: the measurement runs before the stage
+    b.add_systems(TesseraSet::Rules, |s: Sensing<2>| assert!(s.touching(CellId(3), 0.0).is_empty()));
     let mut sim = b.build().unwrap();
     sim.run_steps(7).unwrap();
     let seen = &sim.world().resource::<CellLooks>().0;

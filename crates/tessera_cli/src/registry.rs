@@ -8,5 +8,6 @@ pub fn rules<const D: usize>() -> RuleRegistry<D> {
     growth_division::register(&mut registry);
     rule_template::register(&mut registry);
     membrane_insertion::register(&mut registry);
+    cell_signal::register(&mut registry);
     registry
 }

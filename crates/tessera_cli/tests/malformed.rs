@@ -102,6 +102,13 @@ const CASES: &[(&str, &[&str], &str)] = &[
         "rules[0].phases[0]",
     ),
     (
+        "rule named twice",
+        &[
+            "rules=[{\"rule\": \"growth_division\", \"params\": {\"rate\": 1e-6}}, {\"rule\": \"growth_division\", \"params\": {\"rate\": 2e-6}}]",
+        ],
+        "rules[1].rule",
+    ),
+    (
         "rule on an unknown kind",
         &["rules=[{\"rule\": \"growth_division\", \"params\": {\"rate\": 1e-6}, \"kinds\": [\"Q\"]}]"],
         "rules[0].kinds[0]",

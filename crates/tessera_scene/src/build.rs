@@ -464,6 +464,13 @@ pub fn prepare_with<const D: usize>(scene: &Scene, rules: &RuleRegistry<D>) -> R
                 format!("names no rule (known: {})", if known.is_empty() { "none".into() } else { known.join(", ") }),
             )
         })?;
+        if scene.rules[..i].iter().any(|earlier| earlier.rule == entry.rule) {
+            return Err(err(
+                format!("{path}.rule"),
+                format!("{:?}", entry.rule),
+                "appears twice; a rule is installed once (its parameters apply to every kind it names)",
+            ));
+        }
         if entry.every == 0 {
             return Err(err(format!("{path}.every"), 0, "must be >= 1"));
         }

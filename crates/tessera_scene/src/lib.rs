@@ -36,7 +36,7 @@ pub use error::SceneError;
 pub use format::*;
 pub use load::{apply_set, load_scene, scene_from_value};
 pub use presets::{Material, material, materials};
-pub use rules::{InstallRule, InstallTyped, RuleRegistry, acts_on, rule_params};
+pub use rules::{InstallRule, InstallTyped, RuleRegistry, acts_on, kind_named, rule_params};
 
 /// The JSON Schema of the scene format, for editors and `tessera schema`.
 pub fn schema() -> serde_json::Value {

@@ -108,3 +108,15 @@ pub fn acts_on(when: &RuleWhen, kind: KindId, field: &str, name: &str) -> Result
         Err(SceneError::new(field, format!("{name:?}"), "is not among the rule's kinds: the rule would never act"))
     }
 }
+
+/// The kind a rule's parameter at `field` names.
+///
+/// ```
+/// let kinds = tessera_core::KindRegistry::paper();
+/// assert_eq!(tessera_scene::kind_named(&kinds, "p.from", "M").unwrap(), kinds.id("M").unwrap());
+/// let e = tessera_scene::kind_named(&kinds, "rules[0].params.to", "Q").unwrap_err();
+/// assert_eq!(e.to_string(), "rules[0].params.to = \"Q\": names no kind");
+/// ```
+pub fn kind_named(kinds: &KindRegistry, field: &str, name: &str) -> Result<KindId, SceneError> {
+    kinds.id(name).ok_or_else(|| SceneError::new(field, format!("{name:?}"), "names no kind"))
+}

@@ -23,6 +23,7 @@ use crate::{
     resources::{Clock, Halt, Model, Neighbourhood, Packed, Settings, WallSet},
     rules::{CurrentPhase, RuleBook, RuleRecord, RuleWhen, Seed},
     schedule::step_schedule,
+    state::KeptResources,
     structure::{self, Edits, NextParticleId},
     systems,
 };
@@ -330,6 +331,34 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
     pub fn insert_resource<R: bevy_ecs::resource::Resource>(&mut self, resource: R) -> &mut Self {
         self.deferred.push(Box::new(move |world, _| {
             world.insert_resource(resource);
+        }));
+        self
+    }
+
+    /// Saves resource `R` (a rule's agent state) in checkpoints under `name`,
+    /// so a resumed run continues with it; a rule calls this for each resource
+    /// whose contents change during a run.
+    ///
+    /// ```
+    /// use tessera_core::{KindRegistry, Vector};
+    /// use tessera_sim::{ParticleSpec, SimBuilder};
+    /// #[derive(bevy_ecs::resource::Resource, serde::Serialize, serde::Deserialize)]
+    /// struct Divisions(u64);
+    /// let c = KindRegistry::paper().id("C").unwrap();
+    /// let mut b = SimBuilder::<2>::new().threads(1);
+    /// b.add_particle(ParticleSpec::new(c, Vector::<2>::zeros()));
+    /// b.insert_resource(Divisions(3));
+    /// b.checkpoint_resource::<Divisions>("my_rule.divisions");
+    /// let saved = b.build().unwrap().save_state();
+    /// assert_eq!(saved.rule_state["my_rule.divisions"], serde_json::json!(3));
+    /// ```
+    pub fn checkpoint_resource<R>(&mut self, name: &str) -> &mut Self
+    where
+        R: bevy_ecs::resource::Resource + Serialize + serde::de::DeserializeOwned,
+    {
+        let name = name.to_string();
+        self.deferred.push(Box::new(move |world, _| {
+            world.get_resource_or_insert_with(KeptResources::default).keep::<R>(&name);
         }));
         self
     }

@@ -26,7 +26,7 @@ use crate::{
     RuleWhen, TesseraSet,
     builder::SimBuilder,
     resources::{Clock, Model, Neighbourhood, Packed, WallSet},
-    rules::{CurrentPhase, RuleSlot},
+    rules::CurrentPhase,
 };
 
 /// The measurements of every cell, as of the last step a cell-sensing rule ran.
@@ -60,7 +60,8 @@ impl<const D: usize> CellAggregates<D> {
 #[derive(Resource, Clone, Debug, Default)]
 pub(crate) struct CellSensingWhen(pub Vec<RuleWhen>);
 
-/// Where the measurement runs: in the Rules stage, before every rule.
+/// Where the measurement runs: first in the step, before the Rules stage (so
+/// every system in Rules, a rule's or a user's, sees the new measurements).
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
 struct MeasureCells;
 
@@ -87,7 +88,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         self.cell_sensing.push(when.clone());
         if first {
             self.configure_schedule(|schedule| {
-                schedule.configure_sets(MeasureCells.in_set(TesseraSet::Rules).before(RuleSlot(0)));
+                schedule.configure_sets(MeasureCells.before(TesseraSet::Rules));
                 schedule.add_systems(
                     measure_cells::<L, D>
                         .run_if(|w: Res<CellSensingWhen>, clock: Res<Clock>, phase: Res<CurrentPhase>| {

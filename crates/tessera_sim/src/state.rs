@@ -7,8 +7,10 @@
 //! next). Both are saved; the list itself is rebuilt on restore from the recorded
 //! positions, which reproduces it exactly.
 
-use bevy_ecs::entity::Entity;
-use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+use bevy_ecs::{entity::Entity, resource::Resource, world::World};
+use serde::{Deserialize, Serialize, de::DeserializeOwned};
 use tessera_core::{CellId, KindId, PackSlot, Particle, ParticleId, Real, Vector};
 use tessera_mechanics::{PairLaw, Wall};
 
@@ -61,6 +63,39 @@ pub struct SimState<const D: usize> {
     pub walls: Vec<Wall<D>>,
     /// The particles, in packed slot order.
     pub particles: Vec<SavedParticle<D>>,
+    /// The rules' state (agent state kept in resources), by the name each rule
+    /// gave it ([`crate::SimBuilder::checkpoint_resource`]).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub rule_state: BTreeMap<String, serde_json::Value>,
+}
+
+/// Saves and restores one resource of a rule's state.
+struct KeptResource {
+    name: String,
+    save: fn(&World) -> Option<serde_json::Value>,
+    restore: fn(&mut World, &serde_json::Value) -> Result<(), serde_json::Error>,
+}
+
+/// The resources saved in checkpoints besides the particles.
+#[derive(Resource, Default)]
+pub(crate) struct KeptResources(Vec<KeptResource>);
+
+impl KeptResources {
+    /// Keeps resource `R` under `name` (a later call for the same name replaces it).
+    pub(crate) fn keep<R: Resource + Serialize + DeserializeOwned>(&mut self, name: &str) {
+        fn save<R: Resource + Serialize>(world: &World) -> Option<serde_json::Value> {
+            world.get_resource::<R>().and_then(|r| serde_json::to_value(r).ok())
+        }
+        fn restore<R: Resource + DeserializeOwned>(
+            world: &mut World,
+            value: &serde_json::Value,
+        ) -> Result<(), serde_json::Error> {
+            world.insert_resource(serde_json::from_value::<R>(value.clone())?);
+            Ok(())
+        }
+        self.0.retain(|k| k.name != name);
+        self.0.push(KeptResource { name: name.to_string(), save: save::<R>, restore: restore::<R> });
+    }
 }
 
 /// Why a saved state cannot be restored into a simulation.
@@ -75,6 +110,14 @@ pub enum RestoreError {
         kind: u16,
         /// Kinds registered.
         kinds: usize,
+    },
+    /// A rule's saved state does not fit the rule's resource.
+    #[error("rule_state.{name}: {message}")]
+    RuleState {
+        /// The name the state was kept under.
+        name: String,
+        /// Why it does not fit.
+        message: String,
     },
     /// The state and the simulation disagree on the number of walls.
     #[error("walls: the state has {saved} walls, the scene {scene}")]
@@ -135,6 +178,10 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
             next_id: world.resource::<NextParticleId>().0,
             walls: world.resource::<WallSet<D>>().walls.clone(),
             particles,
+            rule_state: world
+                .get_resource::<KeptResources>()
+                .map(|kept| kept.0.iter().filter_map(|k| Some((k.name.clone(), (k.save)(world)?))).collect())
+                .unwrap_or_default(),
         }
     }
 
@@ -151,6 +198,15 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         }
         let track_contact = self.world().resource::<Settings>().track_contact;
         let world = self.world_mut();
+        if let Some(kept) = world.remove_resource::<KeptResources>() {
+            let restored = kept.0.iter().try_for_each(|k| match state.rule_state.get(&k.name) {
+                Some(value) => (k.restore)(world, value)
+                    .map_err(|e| RestoreError::RuleState { name: k.name.clone(), message: e.to_string() }),
+                None => Err(RestoreError::RuleState { name: k.name.clone(), message: "missing from the state".into() }),
+            });
+            world.insert_resource(kept);
+            restored?;
+        }
         let old: Vec<Entity> = world.query_filtered::<Entity, bevy_ecs::query::With<Particle>>().iter(world).collect();
         for e in old {
             world.despawn(e);

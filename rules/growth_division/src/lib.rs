@@ -91,8 +91,6 @@ pub struct GrowthDivision {
     pub max_membrane_strain: Option<Real>,
     /// Steps between runs of the rule.
     pub every: u64,
-    /// Cells that reached the strain threshold (they never restart).
-    pub stopped: BTreeSet<u64>,
     /// Per kind, the count per cell at which growth and division stop.
     pub targets: BTreeMap<KindId, usize>,
 }
@@ -136,9 +134,7 @@ impl GrowthDivision {
         }
         let mut targets = BTreeMap::new();
         for (name, &n) in &params.targets {
-            let id = kinds.id(name).ok_or_else(|| {
-                SceneError::new(format!("{path}.targets.{name}"), format!("{name:?}"), "names no kind")
-            })?;
+            let id = tessera::scene::kind_named(kinds, &format!("{path}.targets.{name}"), name)?;
             targets.insert(id, n);
         }
         Ok(Self {
@@ -148,11 +144,15 @@ impl GrowthDivision {
             offset: params.offset,
             max_membrane_strain: params.max_membrane_strain,
             every: every.max(1),
-            stopped: BTreeSet::new(),
             targets,
         })
     }
 }
+
+/// The cells that reached the strain threshold (they never restart): the
+/// rule's state, saved in checkpoints.
+#[derive(Resource, Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct StoppedCells(pub BTreeSet<u64>);
 
 /// A direction drawn uniformly on the unit circle (2D) or sphere (3D).
 fn random_direction<const D: usize>(rng: &mut impl rand::Rng) -> Vector<D> {
@@ -175,7 +175,8 @@ type Particles<'w, 's, const D: usize> = Query<
 /// The rule's system: grow, divide, stop when stretched.
 #[allow(clippy::too_many_arguments)]
 pub fn grow_and_divide<const D: usize>(
-    mut rule: ResMut<GrowthDivision>,
+    rule: Res<GrowthDivision>,
+    mut stopped: ResMut<StoppedCells>,
     settings: Res<Settings>,
     clock: Res<Clock>,
     seed: Res<Seed>,
@@ -187,7 +188,7 @@ pub fn grow_and_divide<const D: usize>(
         let cells: BTreeSet<u64> = particles.iter().filter_map(|(.., c)| c.map(|c| c.0.0)).collect();
         for cell in cells {
             if sensing.cell(CellId(cell)).is_some_and(|m| m.membrane_strain > limit) {
-                rule.stopped.insert(cell);
+                stopped.0.insert(cell);
             }
         }
     }
@@ -201,7 +202,7 @@ pub fn grow_and_divide<const D: usize>(
     visit.sort_by_key(|(p, ..)| p.0);
     for (p, k, x, r, c) in visit {
         let Some(&base) = rule.growing.get(&k.0) else { continue };
-        if c.is_some_and(|c| rule.stopped.contains(&c.0.0)) {
+        if c.is_some_and(|c| stopped.0.contains(&c.0.0)) {
             continue;
         }
         let key = (c.map(|c| c.0.0), k.0);
@@ -246,6 +247,8 @@ pub fn install<const D: usize>(
         builder.sense_cells(&when);
     }
     builder.insert_resource(rule);
+    builder.insert_resource(StoppedCells::default());
+    builder.checkpoint_resource::<StoppedCells>("growth_division.stopped");
     let record = serde_json::to_value(params).unwrap_or_default();
     builder.add_rule(NAME, record, when, grow_and_divide::<D>);
     Ok(())

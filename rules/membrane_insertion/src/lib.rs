@@ -70,9 +70,7 @@ impl MembraneInsertion {
                 "inserts into 2D rings only; 3D shells need a triangulation, not available yet",
             ));
         }
-        let kind = kinds
-            .id(&params.kind)
-            .ok_or_else(|| SceneError::new(format!("{path}.kind"), format!("{:?}", params.kind), "names no kind"))?;
+        let kind = tessera::scene::kind_named(kinds, &format!("{path}.kind"), &params.kind)?;
         if !(params.gap_fraction.is_finite() && params.gap_fraction > 0.0) {
             return Err(SceneError::new(format!("{path}.gap_fraction"), params.gap_fraction, "must be finite and > 0"));
         }

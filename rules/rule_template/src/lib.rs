@@ -72,11 +72,7 @@ pub struct ContactSwitch {
 impl ContactSwitch {
     /// Checks `params` against `kinds`; errors name fields below `path`.
     pub fn new(params: &Params, path: &str, kinds: &KindRegistry) -> Result<Self, SceneError> {
-        let kind = |field: &str, name: &str| {
-            kinds
-                .id(name)
-                .ok_or_else(|| SceneError::new(format!("{path}.{field}"), format!("{name:?}"), "names no kind"))
-        };
+        let kind = |field: &str, name: &str| tessera::scene::kind_named(kinds, &format!("{path}.{field}"), name);
         if !(params.threshold.is_finite() && params.threshold >= 0.0) {
             return Err(SceneError::new(format!("{path}.threshold"), params.threshold, "must be finite and >= 0"));
         }
