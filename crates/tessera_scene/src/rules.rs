@@ -115,7 +115,7 @@ pub fn acts_on(when: &RuleWhen, kind: KindId, field: &str, name: &str) -> Result
 /// let kinds = tessera_core::KindRegistry::paper();
 /// assert_eq!(tessera_scene::kind_named(&kinds, "p.from", "M").unwrap(), kinds.id("M").unwrap());
 /// let e = tessera_scene::kind_named(&kinds, "rules[0].params.to", "Q").unwrap_err();
-/// assert_eq!(e.to_string(), "rules[0].params.to = \"Q\": names no kind");
+/// assert_eq!(e.to_string(), "rules[0].params.to: names no kind, got \"Q\"");
 /// ```
 pub fn kind_named(kinds: &KindRegistry, field: &str, name: &str) -> Result<KindId, SceneError> {
     kinds.id(name).ok_or_else(|| SceneError::new(field, format!("{name:?}"), "names no kind"))
