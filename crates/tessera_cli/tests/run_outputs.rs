@@ -84,6 +84,7 @@ fn run_directory_is_complete_and_vtk_reads_its_frames() {
             "height_m",
             "bm_contact_length_m",
             "seepage",
+            "membrane_strain",
         ],
     )
     .unwrap();

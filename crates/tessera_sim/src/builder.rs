@@ -182,6 +182,8 @@ pub struct SimBuilder<const D: usize, L: PairLaw = PaperLaw> {
     deferred: Vec<Deferred>,
     rules: Vec<RuleRecord>,
     pub(crate) cell_sensing: Vec<RuleWhen>,
+    /// Kinds and radii rules may create beyond the initial particles.
+    expected: Vec<(KindId, Real)>,
     seed: u64,
 }
 
@@ -217,6 +219,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
             deferred: Vec::new(),
             rules: Vec::new(),
             cell_sensing: Vec::new(),
+            expected: Vec::new(),
             seed: 0,
         }
     }
@@ -335,6 +338,33 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         self
     }
 
+    /// Declares that a rule may create particles of `kind` up to `radius` (m;
+    /// None: the kind's radius), by spawning, growing or changing kinds, so the
+    /// time step is chosen for them too and not only for the initial particles.
+    /// A kind that is not registered is reported when the simulation is built.
+    ///
+    /// ```
+    /// use tessera_core::{KindRegistry, Vector};
+    /// use tessera_sim::{ParticleSpec, SimBuilder};
+    /// let kinds = KindRegistry::paper();
+    /// let (c, m) = (kinds.id("C").unwrap(), kinds.id("M").unwrap());
+    /// let build = |expect: bool| {
+    ///     let mut b = SimBuilder::<2>::new().threads(1);
+    ///     b.add_particle(ParticleSpec::new(c, Vector::<2>::zeros()));
+    ///     b.add_particle(ParticleSpec::new(c, Vector::<2>::new(0.5e-6, 0.0)));
+    ///     if expect {
+    ///         b.expect_particles(m, None); // M is 10^4 times stiffer than C
+    ///     }
+    ///     b.build().unwrap().dt()
+    /// };
+    /// assert!(build(true) < build(false));
+    /// ```
+    pub fn expect_particles(&mut self, kind: KindId, radius: Option<Real>) -> &mut Self {
+        let radius = radius.unwrap_or_else(|| self.kinds.try_get(kind).map_or(0.0, |k| k.radius));
+        self.expected.push((kind, radius));
+        self
+    }
+
     /// Saves resource `R` (a rule's agent state) in checkpoints under `name`,
     /// so a resumed run continues with it; a rule calls this for each resource
     /// whose contents change during a run.
@@ -365,6 +395,14 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
 
     fn validate(&self) -> Result<(), ParameterError> {
         let finite = |v: &Vector<D>| v.iter().all(|c| c.is_finite());
+        for (kind, radius) in &self.expected {
+            if self.kinds.try_get(*kind).is_none() {
+                return Err(ParameterError::new("expected_particles.kind", kind.0, "names no registered kind"));
+            }
+            if !(radius.is_finite() && *radius > 0.0) {
+                return Err(ParameterError::new("expected_particles.radius", radius, "must be finite and > 0"));
+            }
+        }
         for (i, p) in self.particles.iter().enumerate() {
             if self.kinds.try_get(p.kind).is_none() {
                 return Err(ParameterError::new(format!("particles[{i}].kind"), p.kind.0, "names no registered kind"));
@@ -441,9 +479,9 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         self.validate()?;
         let table = InteractionTable::build(&self.law, &self.kinds, &self.interactions)?;
         let mut present = vec![None::<Real>; self.kinds.len()];
-        for p in &self.particles {
-            let r = p.radius.unwrap_or(self.kinds.get(p.kind).radius);
-            let slot = &mut present[p.kind.index()];
+        let initial = self.particles.iter().map(|p| (p.kind, p.radius.unwrap_or(self.kinds.get(p.kind).radius)));
+        for (kind, r) in initial.chain(self.expected.iter().copied()) {
+            let slot = &mut present[kind.index()];
             *slot = Some(slot.map_or(r, |old| old.max(r)));
         }
         if self.integrator.is_overdamped() {

@@ -165,6 +165,7 @@ pub fn install<const D: usize>(
     let rule = CellSignal::new(params, path, kinds)?;
     tessera::scene::acts_on(&when, rule.from, &format!("{path}.from"), &params.from)?;
     builder.sense_cells(&when);
+    builder.expect_particles(rule.to, None);
     builder.insert_resource(rule);
     builder.insert_resource(CellSignals::default());
     builder.checkpoint_resource::<CellSignals>("cell_signal.levels");

@@ -246,6 +246,10 @@ pub fn install<const D: usize>(
     if rule.max_membrane_strain.is_some() {
         builder.sense_cells(&when);
     }
+    // particles grow to the division radius before they divide
+    for (&kind, &base) in &rule.growing {
+        builder.expect_particles(kind, Some(rule.division_ratio * base));
+    }
     builder.insert_resource(rule);
     builder.insert_resource(StoppedCells::default());
     builder.checkpoint_resource::<StoppedCells>("growth_division.stopped");

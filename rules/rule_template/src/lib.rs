@@ -118,6 +118,8 @@ pub fn install<const D: usize>(
     let rule = ContactSwitch::new(params, path, kinds)?;
     // a scene may narrow a rule to some kinds (`rules[i].kinds`): check yours
     tessera::scene::acts_on(&when, rule.from, &format!("{path}.from"), &params.from)?;
+    // particles may become `to`: the time step must allow for it
+    builder.expect_particles(rule.to, None);
     builder.insert_resource(rule);
     builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), when, switch::<D>);
     Ok(())
