@@ -102,6 +102,16 @@ const CASES: &[(&str, &[&str], &str)] = &[
         "rules[0].phases[0]",
     ),
     (
+        "kind length written in micrometres in a micrometre scene",
+        &["length_unit=\"um\"", "kinds.set.C={\"influence_radius\": 2}"],
+        "kinds.set.C.influence_radius",
+    ),
+    (
+        "pair length written in micrometres in a micrometre scene",
+        &["length_unit=\"um\"", "interactions.pairs=[{\"kinds\": [\"M\", \"BM\"], \"influence_radius\": 3}]"],
+        "interactions.pairs[0].influence_radius",
+    ),
+    (
         "rule named twice",
         &[
             "rules=[{\"rule\": \"growth_division\", \"params\": {\"rate\": 1e-6}}, {\"rule\": \"growth_division\", \"params\": {\"rate\": 2e-6}}]",

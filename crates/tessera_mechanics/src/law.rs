@@ -137,6 +137,10 @@ pub struct PaperOverride {
     /// Replaces k^r_IJ (after mixing), Pa.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub repulsion_stiffness: Option<Real>,
+    /// Reads this pair's linear attraction branch in other units than the
+    /// law's (see `docs/units.md`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attraction_units: Option<AttractionUnits>,
 }
 
 /// Eq 6 (index typo fixed): the series spring `k_I k_J / (k_I + k_J)`; zero if either is zero.
@@ -207,6 +211,9 @@ impl PairLaw for PaperLaw {
         }
         if let Some(v) = o.repulsion_stiffness {
             c.repulsion_stiffness = check_override(field, "repulsion_stiffness", v)?;
+        }
+        if let Some(units) = o.attraction_units {
+            c.linear_factors = units.factors();
         }
         Ok(())
     }
@@ -299,5 +306,21 @@ mod tests {
         let p = kind("P");
         let err = PaperLaw::default().mix(&p, &p, true).unwrap_err();
         assert_eq!(err.field, "interactions.P-P");
+    }
+
+    #[test]
+    fn a_pair_may_read_its_attraction_in_other_units() {
+        // M-BM of Fig 3c under the micrometre reading while the law reads SI
+        // without the radius: k R* alpha / 1e-12 m = 1e-11 * 0.15e-6 * 3e-6 / 1e-12 = 4.5e-12 N
+        let law = PaperLaw { attraction_units: AttractionUnits::SiWithoutRadius };
+        let (m, bm) = (kind("M"), kind("BM"));
+        let mut coeff = law.mix(&m, &bm, false).unwrap();
+        coeff.influence_radius = 3e-6;
+        coeff.attraction_stiffness = 1e-11;
+        let r = 0.15e-6;
+        assert!((law.force(&coeff, -3e-6, r) - 3.0e-17).abs() < 1e-30, "the law's own reading: k alpha");
+        let o = PaperOverride { attraction_units: Some(AttractionUnits::MicrometreLengths), ..Default::default() };
+        law.apply_override(&mut coeff, &o, "interactions.pairs[0].overrides").unwrap();
+        assert!((law.force(&coeff, -3e-6, r) - 4.5e-12).abs() < 1e-24, "{}", law.force(&coeff, -3e-6, r));
     }
 }

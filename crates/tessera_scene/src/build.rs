@@ -362,10 +362,20 @@ fn interactions(scene: &Scene, kinds: &KindRegistry) -> Result<(InteractionSpec<
                 influence_radius: check("influence_radius", p.influence_radius)?,
                 attraction_stiffness: check("attraction_stiffness", p.attraction_stiffness)?,
                 repulsion_stiffness: check("repulsion_stiffness", p.repulsion_stiffness)?,
+                attraction_units: p.attraction_units.map(units),
             },
         });
     }
     Ok((spec, base_len))
+}
+
+/// The law's reading of the linear attraction branch a scene names.
+fn units(name: AttractionUnitsName) -> AttractionUnits {
+    match name {
+        AttractionUnitsName::SiLiteral => AttractionUnits::SiLiteral,
+        AttractionUnitsName::SiWithoutRadius => AttractionUnits::SiWithoutRadius,
+        AttractionUnitsName::MicrometreLengths => AttractionUnits::MicrometreLengths,
+    }
 }
 
 /// Maps an engine error's field to the scene field it comes from.
@@ -428,13 +438,7 @@ pub fn prepare_with<const D: usize>(scene: &Scene, rules: &RuleRegistry<D>) -> R
     };
     positive("numerics.time_step.overlap_cap", ts.overlap_cap)?;
     positive("numerics.max_step_fraction", numerics.max_step_fraction)?;
-    let law = PaperLaw {
-        attraction_units: match scene.law.attraction_units {
-            AttractionUnitsName::SiLiteral => AttractionUnits::SiLiteral,
-            AttractionUnitsName::SiWithoutRadius => AttractionUnits::SiWithoutRadius,
-            AttractionUnitsName::MicrometreLengths => AttractionUnits::MicrometreLengths,
-        },
-    };
+    let law = PaperLaw { attraction_units: units(scene.law.attraction_units) };
     let mut builder = SimBuilder::<D>::with_law(law, spec)
         .kinds(kinds.clone())
         .integrator(integrator)

@@ -233,6 +233,9 @@ pub struct PairEntry {
     /// Replaces the mixed Hertz stiffness k^r_IJ, Pa.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub repulsion_stiffness: Option<f64>,
+    /// Reads this pair's linear attraction in other units than `law.attraction_units`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attraction_units: Option<AttractionUnitsName>,
 }
 
 /// How two particles relate through their cells.

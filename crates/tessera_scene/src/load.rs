@@ -39,11 +39,45 @@ pub fn scene_from_value(value: Value) -> Result<Scene, SceneError> {
         }
         Some(_) => {}
     }
-    serde_path_to_error::deserialize::<_, Scene>(value).map_err(|e| {
+    let scene = serde_path_to_error::deserialize::<_, Scene>(value).map_err(|e| {
         let path = e.path().to_string();
         let path = if path == "." { String::new() } else { path };
         SceneError::message(path, e.into_inner().to_string())
-    })
+    })?;
+    check_si_lengths(&scene)?;
+    Ok(scene)
+}
+
+/// The largest length a kind or pair parameter may take in a scene whose
+/// geometry is in micrometres, m: above it the value was almost surely meant in
+/// micrometres too.
+const LARGEST_SI_LENGTH_IN_UM_SCENE: f64 = 1e-3;
+
+/// In a `length_unit: "um"` scene, kind and pair lengths are still SI; a value
+/// of a millimetre or more there is refused as a unit mistake.
+fn check_si_lengths(scene: &Scene) -> Result<(), SceneError> {
+    if scene.length_unit != crate::LengthUnit::Micrometre {
+        return Ok(());
+    }
+    let check = |path: String, v: Option<f64>| match v {
+        Some(v) if v.abs() >= LARGEST_SI_LENGTH_IN_UM_SCENE => Err(SceneError::new(
+            path,
+            v,
+            format!(
+                "is {v} m: kind and pair parameters are SI (metres) even where length_unit is \"um\" (did you mean {:e}?)",
+                v * 1e-6
+            ),
+        )),
+        _ => Ok(()),
+    };
+    for (name, k) in &scene.kinds.set {
+        check(format!("kinds.set.{name}.radius"), k.radius)?;
+        check(format!("kinds.set.{name}.influence_radius"), k.influence_radius)?;
+    }
+    for (i, p) in scene.interactions.pairs.iter().enumerate() {
+        check(format!("interactions.pairs[{i}].influence_radius"), p.influence_radius)?;
+    }
+    Ok(())
 }
 
 fn kind_of(v: &Value) -> &'static str {

@@ -3,17 +3,20 @@
 //! The paper's membrane relaxation for spreading cells ("Cell initialisation"):
 //! "a new membrane particle is added between any two neighbouring membrane
 //! particles separated by a gap of greater than half of a membrane particle
-//! size". In 2D a cell's membrane particles are ordered into a ring by angle
-//! about their centroid (the paper's cells are star-shaped); wherever the gap
-//! between ring neighbours, `|x_i - x_j| - R_i - R_j`, exceeds `gap_fraction`
-//! x the membrane diameter (0.5 by default), a membrane particle of the kind's
-//! radius is inserted at the pair's midpoint, in the same cell, moving with the
-//! pair's mean velocity. 3D shells need a triangulation to split edges on; the
-//! rule refuses 3D scenes until that lands.
+//! size". The neighbours are the edges of each cell's membrane (see
+//! [`outline`]): consecutive particles of the ring in 2D, the sides of the
+//! triangulated shell in 3D. Wherever the gap across an edge,
+//! `|x_i - x_j| - R_i - R_j`, exceeds `gap_fraction` x the membrane diameter
+//! (0.5 by default), a membrane particle of the kind's radius is inserted at the
+//! edge's midpoint (in 3D: the edge is split), in the same cell, moving with the
+//! pair's mean velocity. Requests go out in edge order under the smaller id of
+//! the pair, so the result does not depend on visiting order.
 //!
 //! ```json
 //! {"rule": "membrane_insertion", "params": {}, "every": 100, "phases": ["spread"]}
 //! ```
+
+pub mod outline;
 
 use std::collections::BTreeMap;
 
@@ -61,15 +64,8 @@ pub struct MembraneInsertion {
 }
 
 impl MembraneInsertion {
-    /// Checks `params` against `kinds` in dimension `d`; errors name fields below `path`.
-    pub fn new(params: &Params, path: &str, kinds: &KindRegistry, d: usize) -> Result<Self, SceneError> {
-        if d != 2 {
-            return Err(SceneError::new(
-                path.trim_end_matches(".params").to_string() + ".rule",
-                format!("{NAME:?}"),
-                "inserts into 2D rings only; 3D shells need a triangulation, not available yet",
-            ));
-        }
+    /// Checks `params` against `kinds`; errors name fields below `path`.
+    pub fn new(params: &Params, path: &str, kinds: &KindRegistry) -> Result<Self, SceneError> {
         let kind = tessera::scene::kind_named(kinds, &format!("{path}.kind"), &params.kind)?;
         if !(params.gap_fraction.is_finite() && params.gap_fraction > 0.0) {
             return Err(SceneError::new(format!("{path}.gap_fraction"), params.gap_fraction, "must be finite and > 0"));
@@ -92,26 +88,19 @@ type Membrane<'w, 's, const D: usize> = Query<
     ),
 >;
 
-/// The rule's system: find the wide gaps of every cell's ring, fill them.
-/// (Installed in 2D only: [`MembraneInsertion::new`] refuses other dimensions.)
+/// The rule's system: find the wide gaps of every cell's membrane, fill them.
 pub fn insert<const D: usize>(rule: ResMut<MembraneInsertion>, mut edits: ResMut<Edits<D>>, particles: Membrane<D>) {
-    let mut rings: BTreeMap<CellId, Vec<(ParticleId, Vector<D>, Vector<D>, Real)>> = BTreeMap::new();
+    let mut cells: BTreeMap<CellId, Vec<(ParticleId, Vector<D>, Vector<D>, Real)>> = BTreeMap::new();
     for (p, k, x, v, r, c) in &particles {
         if k.0 == rule.kind {
-            rings.entry(c.0).or_default().push((p.0, x.0, v.0, r.0));
+            cells.entry(c.0).or_default().push((p.0, x.0, v.0, r.0));
         }
     }
-    for (cell, mut ring) in rings {
-        if ring.len() < 3 {
-            continue;
-        }
-        let centre = ring.iter().fold(Vector::<D>::zeros(), |a, m| a + m.1) / ring.len() as Real;
-        ring.sort_by(|a, b| {
-            let (da, db) = (a.1 - centre, b.1 - centre);
-            da[1].atan2(da[0]).total_cmp(&db[1].atan2(db[0])).then(a.0.cmp(&b.0))
-        });
-        for k in 0..ring.len() {
-            let (a, b) = (&ring[k], &ring[(k + 1) % ring.len()]);
+    for (cell, mut membrane) in cells {
+        membrane.sort_by_key(|m| m.0);
+        let points: Vec<Vector<D>> = membrane.iter().map(|m| m.1).collect();
+        for (i, j) in outline::membrane_edges(&points) {
+            let (a, b) = (&membrane[i], &membrane[j]);
             let gap = (b.1 - a.1).norm() - a.3 - b.3;
             if gap > rule.max_gap {
                 let spec = ParticleSpec::new(rule.kind, 0.5 * (a.1 + b.1))
@@ -132,7 +121,7 @@ pub fn install<const D: usize>(
     when: RuleWhen,
     kinds: &KindRegistry,
 ) -> Result<(), SceneError> {
-    let rule = MembraneInsertion::new(params, path, kinds, D)?;
+    let rule = MembraneInsertion::new(params, path, kinds)?;
     tessera::scene::acts_on(&when, rule.kind, &format!("{path}.kind"), &params.kind)?;
     builder.insert_resource(rule);
     builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), when, insert::<D>);
@@ -188,13 +177,49 @@ mod tests {
         assert_eq!(new.radius, 0.15e-6);
     }
 
-    #[test]
-    fn three_d_is_refused_with_the_field() {
+    /// A golden-angle shell of `n` M particles of radius 1.5 um (mean spacing
+    /// about 0.28 um, just under the M diameter), without those within `hole`
+    /// radians of the north pole.
+    fn shell(n: usize, hole: f64) -> (Sim<3, PaperLaw>, Vec<Vector<3>>) {
         let kinds = KindRegistry::paper();
+        let m = kinds.id("M").unwrap();
+        let mut b = SimBuilder::<3>::new().threads(1).time_step(TimeStepPolicy::fixed(1e-9));
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        let mut placed = Vec::new();
+        for k in 0..n {
+            let z = 1.0 - 2.0 * (k as f64 + 0.5) / n as f64;
+            let (s, a) = ((1.0 - z * z).sqrt(), golden * k as f64);
+            if z.acos() < hole {
+                continue;
+            }
+            let x = Vector::<3>::new(s * a.cos(), s * a.sin(), z) * 1.5e-6;
+            b.add_particle(ParticleSpec::new(m, x).in_cell(CellId(1)));
+            placed.push(x);
+        }
         let params: Params = serde_json::from_str("{}").unwrap();
-        let e = MembraneInsertion::new(&params, "rules[1].params", &kinds, 3).unwrap_err();
-        assert_eq!(e.path, "rules[1].rule");
-        let mut b = SimBuilder::<3>::new();
-        assert!(install(&mut b, &params, "rules[1].params", RuleWhen::default(), &kinds).is_err());
+        install(&mut b, &params, "rules[0].params", RuleWhen::default(), &kinds).unwrap();
+        (b.build().unwrap(), placed)
+    }
+
+    #[test]
+    fn a_hole_in_a_shell_is_filled_by_splitting_its_long_edges() {
+        // a closed shell: every edge of the triangulation is under the 0.15 um gap
+        let (mut closed, placed) = shell(416, 0.0);
+        closed.run_steps(1).unwrap();
+        assert_eq!(closed.particles().len(), placed.len(), "nothing to insert");
+        // a hole of 0.4 rad (0.6 um) at the pole: the hull's triangles span it with
+        // long edges, and each new particle sits at the midpoint of one of them
+        let (mut open, placed) = shell(416, 0.4);
+        open.run_steps(1).unwrap();
+        let after = open.particles();
+        let new: Vec<_> = after.iter().filter(|p| p.id.0 >= placed.len() as u64).collect();
+        assert!(!new.is_empty(), "the hole is filled in");
+        for p in &new {
+            let polar = (p.position[2] / p.position.norm()).acos();
+            assert!(polar < 0.4 + 0.2, "inserted at polar angle {polar}, away from the hole");
+            let midpoint_of_a_pair =
+                placed.iter().any(|a| placed.iter().any(|b| (0.5 * (a + b) - p.position).norm() < 1e-12 * 1.5e-6));
+            assert!(midpoint_of_a_pair, "each new particle splits an edge");
+        }
     }
 }
