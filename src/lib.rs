@@ -33,9 +33,9 @@ pub use tessera_spatial as spatial;
 /// The names most programs need.
 pub mod prelude {
     pub use tessera_core::{
-        CellId, CellMember, ContactForce, ExternalForce, Force, InstabilityError, InstabilityQuantity, Kind, KindId,
-        KindParams, KindRegistry, MICROMETRE, PackSlot, ParameterError, Particle, ParticleId, Position, Radius, Real,
-        Vector, Velocity,
+        Boundary, CellId, CellMember, ContactForce, ExternalForce, Force, InstabilityError, InstabilityQuantity, Kind,
+        KindId, KindParams, KindRegistry, MICROMETRE, PackSlot, ParameterError, Particle, ParticleId, Position, Radius,
+        Real, Vector, Velocity,
     };
     pub use tessera_integrate::{Guard, Integrator};
     pub use tessera_mechanics::{

@@ -15,6 +15,7 @@ mod hertz_collision;
 mod neighbours;
 mod oscillator;
 mod pair_law;
+mod periodic;
 mod sensing;
 mod structure;
 mod walls;

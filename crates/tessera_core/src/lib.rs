@@ -8,6 +8,7 @@
 //! Nothing here computes physics; it only names things, so that the spatial,
 //! mechanics and integration crates can share them without depending on each other.
 
+pub mod boundary;
 pub mod components;
 pub mod error;
 pub mod ids;
@@ -15,6 +16,7 @@ pub mod kinds;
 pub mod math;
 pub mod rng;
 
+pub use boundary::Boundary;
 pub use components::*;
 pub use error::{InstabilityError, InstabilityQuantity, ParameterError};
 pub use ids::{CellId, KindId, ParticleId};

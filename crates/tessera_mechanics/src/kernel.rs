@@ -7,7 +7,7 @@
 //! neighbours in list order: results are bit-identical on any thread count.
 
 use rayon::prelude::*;
-use tessera_core::{Real, Vector};
+use tessera_core::{Boundary, Real, Vector, boundary::minimum_image};
 use tessera_spatial::{CHUNK, VerletList};
 
 use crate::{InteractionTable, PairLaw, Relation, law::equivalent_radius};
@@ -27,6 +27,8 @@ pub struct PackedParticles<'a, const D: usize> {
     pub cell: &'a [u64],
     /// Stable particle ids (break the tie of coincident particles).
     pub id: &'a [u64],
+    /// Open space or a periodic box: how separations are taken.
+    pub boundary: Boundary<D>,
 }
 
 impl<const D: usize> PackedParticles<'_, D> {
@@ -101,15 +103,20 @@ pub fn pair_forces<L: PairLaw, const D: usize>(
     out.clear();
     out.resize(p.len(), PairSum::default());
     let (law, table) = (model.law, model.table);
-    match (model.drag, model.contact) {
-        (false, false) => gather::<L, D, false, false>(law, table, p, list, out),
-        (true, false) => gather::<L, D, true, false>(law, table, p, list, out),
-        (false, true) => gather::<L, D, false, true>(law, table, p, list, out),
-        (true, true) => gather::<L, D, true, true>(law, table, p, list, out),
+    // one monomorphised loop per combination: a scene pays only for what it uses
+    match (model.drag, model.contact, p.boundary.is_periodic()) {
+        (false, false, false) => gather::<L, D, false, false, false>(law, table, p, list, out),
+        (true, false, false) => gather::<L, D, true, false, false>(law, table, p, list, out),
+        (false, true, false) => gather::<L, D, false, true, false>(law, table, p, list, out),
+        (true, true, false) => gather::<L, D, true, true, false>(law, table, p, list, out),
+        (false, false, true) => gather::<L, D, false, false, true>(law, table, p, list, out),
+        (true, false, true) => gather::<L, D, true, false, true>(law, table, p, list, out),
+        (false, true, true) => gather::<L, D, false, true, true>(law, table, p, list, out),
+        (true, true, true) => gather::<L, D, true, true, true>(law, table, p, list, out),
     }
 }
 
-fn gather<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool>(
+fn gather<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool, const PERIODIC: bool>(
     law: &L,
     table: &InteractionTable<L>,
     p: &PackedParticles<D>,
@@ -120,13 +127,13 @@ fn gather<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool>(
         let base = chunk * CHUNK;
         for (k, sum) in sums.iter_mut().enumerate() {
             let i = base + k;
-            *sum = particle_sum::<L, D, DRAG, CONTACT>(law, table, p, list, i);
+            *sum = particle_sum::<L, D, DRAG, CONTACT, PERIODIC>(law, table, p, list, i);
         }
     });
 }
 
 #[inline]
-fn particle_sum<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool>(
+fn particle_sum<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool, const PERIODIC: bool>(
     law: &L,
     table: &InteractionTable<L>,
     p: &PackedParticles<D>,
@@ -138,13 +145,17 @@ fn particle_sum<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: boo
     let ki = p.kind[i];
     let ci = p.cell[i];
     let mut sum = PairSum::<D>::default();
+    let lengths = match p.boundary {
+        Boundary::Periodic { lengths, .. } => lengths,
+        Boundary::Open => Vector::<D>::zeros(),
+    };
     for &j in list.neighbours(i) {
         let j = j as usize;
         let Some(c) = table.get_packed(ki, p.kind[j], Relation::of(ci, p.cell[j])) else {
             continue;
         };
         let rj = p.radius[j];
-        let d = p.position[j] - xi;
+        let d = if PERIODIC { minimum_image(p.position[j] - xi, &lengths) } else { p.position[j] - xi };
         let reach = ri + rj + law.range(c);
         let r2 = d.norm_squared();
         if r2 > reach * reach {

@@ -243,7 +243,7 @@ fn particle_critical_step<L: PairLaw, const D: usize>(
             continue;
         };
         let rj = p.radius[j];
-        let (_, r) = direction(p.position[j] - p.position[i], p.id[i], p.id[j]);
+        let (_, r) = direction(p.boundary.separation(p.position[j] - p.position[i]), p.id[i], p.id[j]);
         let alpha = ri + rj - r;
         if alpha < -law.range(c) {
             continue;

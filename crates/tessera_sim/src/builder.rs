@@ -8,7 +8,7 @@ use bevy_ecs::{
 };
 use serde::{Deserialize, Serialize};
 use tessera_core::{
-    CellId, KindId, KindRegistry, ParameterError, ParticleId, Real, Vector, math::assert_supported_dimension,
+    Boundary, CellId, KindId, KindRegistry, ParameterError, ParticleId, Real, Vector, math::assert_supported_dimension,
 };
 use tessera_integrate::{Guard, Integrator, KindMotion};
 use tessera_mechanics::{
@@ -184,6 +184,7 @@ pub struct SimBuilder<const D: usize, L: PairLaw = PaperLaw> {
     pub(crate) cell_sensing: Vec<RuleWhen>,
     /// Kinds and radii rules may create beyond the initial particles.
     expected: Vec<(KindId, Real)>,
+    boundary: Boundary<D>,
     seed: u64,
 }
 
@@ -220,6 +221,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
             rules: Vec::new(),
             cell_sensing: Vec::new(),
             expected: Vec::new(),
+            boundary: Boundary::Open,
             seed: 0,
         }
     }
@@ -286,6 +288,28 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
     /// Changes the step schedule (set ordering) when the simulation is built.
     pub(crate) fn configure_schedule(&mut self, f: impl FnOnce(&mut Schedule) + 'static) {
         self.deferred.push(Box::new(move |_, schedule| f(schedule)));
+    }
+
+    /// Open space (the default) or a periodic box. Each box length must be at
+    /// least twice the longest listed distance (two largest radii, the longest
+    /// interaction range and the skin), so that every pair has one image within
+    /// reach; the build checks it.
+    ///
+    /// ```
+    /// use tessera_core::{Boundary, KindRegistry, Vector};
+    /// use tessera_sim::{ParticleSpec, SimBuilder};
+    /// let c = KindRegistry::paper().id("C").unwrap();
+    /// let periodic = Boundary::Periodic { origin: Vector::<2>::zeros(), lengths: Vector::<2>::new(20e-6, 20e-6) };
+    /// let mut b = SimBuilder::<2>::new().threads(1).boundary(periodic);
+    /// // two particles touching across the box's left and right faces
+    /// b.add_particle(ParticleSpec::new(c, Vector::<2>::new(0.1e-6, 10e-6)));
+    /// b.add_particle(ParticleSpec::new(c, Vector::<2>::new(19.6e-6, 10e-6)));
+    /// let mut sim = b.build().unwrap();
+    /// assert_eq!(sim.neighbour_entries(), 2);
+    /// ```
+    pub fn boundary(mut self, boundary: Boundary<D>) -> Self {
+        self.boundary = boundary;
+        self
     }
 
     /// Worker threads (0: one per core).
@@ -395,6 +419,22 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
 
     fn validate(&self) -> Result<(), ParameterError> {
         let finite = |v: &Vector<D>| v.iter().all(|c| c.is_finite());
+        if let Boundary::Periodic { origin, lengths } = &self.boundary {
+            if let Some(d) = (0..D).find(|&d| !(lengths[d].is_finite() && lengths[d] > 0.0)) {
+                return Err(ParameterError::new(
+                    format!("boundary.lengths[{d}]"),
+                    lengths[d],
+                    "must be finite and > 0",
+                ));
+            }
+            if !finite(origin) {
+                return Err(ParameterError::new(
+                    "boundary.origin",
+                    format!("{:?}", origin.as_slice()),
+                    "must be finite",
+                ));
+            }
+        }
         for (kind, radius) in &self.expected {
             if self.kinds.try_get(*kind).is_none() {
                 return Err(ParameterError::new("expected_particles.kind", kind.0, "names no registered kind"));
@@ -548,7 +588,19 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
             },
         );
         world.insert_resource(WallSet { reactions: Vec::new(), walls: self.walls });
-        world.insert_resource(Packed::<D> { first_step: true, ..Default::default() });
+        if let Boundary::Periodic { lengths, .. } = &self.boundary {
+            let max_radius = present.iter().flatten().copied().fold(0.0, Real::max);
+            let reach = 2.0 * max_radius + model.table.max_range() + skin;
+            if let Some(d) = (0..D).find(|&d| lengths[d] < 2.0 * reach) {
+                return Err(ParameterError::new(
+                    format!("boundary.lengths[{d}]"),
+                    lengths[d],
+                    format!("must be at least twice the longest listed distance, 2 x {reach:.4e} m"),
+                )
+                .into());
+            }
+        }
+        world.insert_resource(Packed::<D> { first_step: true, boundary: self.boundary, ..Default::default() });
         world.insert_resource(Neighbourhood::<D> {
             list: VerletList::default(),
             tracker: SkinTracker::new(skin),

@@ -139,7 +139,8 @@ fn measure_cells<L: PairLaw, const D: usize>(
             if a == b {
                 continue;
             }
-            let gap = (packed.position[j] - packed.position[i]).norm() - packed.radius[i] - packed.radius[j];
+            let d = packed.boundary.separation(packed.position[j] - packed.position[i]);
+            let gap = d.norm() - packed.radius[i] - packed.radius[j];
             for (x, y) in [(a, b), (b, a)] {
                 let entry = contacts.entry(x).or_default().entry(y).or_insert(Real::INFINITY);
                 *entry = entry.min(gap);

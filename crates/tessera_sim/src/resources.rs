@@ -5,7 +5,7 @@
 //! every neighbour-list rebuild).
 
 use bevy_ecs::{entity::Entity, resource::Resource};
-use tessera_core::{InstabilityError, KindRegistry, Real, Vector};
+use tessera_core::{Boundary, InstabilityError, KindRegistry, Real, Vector};
 use tessera_integrate::{Guard, Integrator, KindMotion};
 use tessera_mechanics::{
     InteractionTable, PackedParticles, PairLaw, PairSum, Wall, WallReaction,
@@ -112,6 +112,8 @@ pub struct Packed<const D: usize> {
     pub layout_dirty: bool,
     /// The next step is the first of the run.
     pub first_step: bool,
+    /// Open space or a periodic box (fixed when the simulation is built).
+    pub boundary: Boundary<D>,
 }
 
 impl<const D: usize> Packed<D> {
@@ -134,6 +136,7 @@ impl<const D: usize> Packed<D> {
             kind: &self.kind,
             cell: &self.cell,
             id: &self.id,
+            boundary: self.boundary,
         }
     }
 

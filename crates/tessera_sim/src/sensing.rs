@@ -83,7 +83,7 @@ impl<const D: usize> Sensing<'_, D> {
             .iter()
             .filter_map(|&j| {
                 let j = j as usize;
-                let offset = p.position[j] - p.position[i];
+                let offset = p.boundary.separation(p.position[j] - p.position[i]);
                 let distance = offset.norm();
                 let gap = distance - p.radius[i] - p.radius[j];
                 (gap <= max_gap).then(|| Neighbour {

@@ -211,7 +211,8 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         for e in old {
             world.despawn(e);
         }
-        let mut packed = Packed::<D> { first_step: state.first_step, ..Default::default() };
+        let boundary = world.resource::<Packed<D>>().boundary;
+        let mut packed = Packed::<D> { first_step: state.first_step, boundary, ..Default::default() };
         for (slot, p) in state.particles.iter().enumerate() {
             let spec = ParticleSpec {
                 kind: KindId(p.kind),

@@ -130,7 +130,8 @@ fn rebuild<L: PairLaw, const D: usize>(
     slots: &mut Query<&mut PackSlot>,
 ) {
     let cell = list_cell_size(packed, model, settings);
-    let order = CellGrid::build(&packed.position, cell).spatial_order(&packed.position, &packed.id);
+    let order =
+        CellGrid::build_in(&packed.position, cell, &packed.boundary).spatial_order(&packed.position, &packed.id);
     packed.permute(&order);
     let mut new_slot = vec![0u32; order.len()];
     for (k, &old) in order.iter().enumerate() {
@@ -155,7 +156,7 @@ pub(crate) fn build_list<L: PairLaw, const D: usize>(
     model: &Model<L>,
     settings: &Settings,
 ) {
-    let grid = CellGrid::build(&packed.position, list_cell_size(packed, model, settings));
+    let grid = CellGrid::build_in(&packed.position, list_cell_size(packed, model, settings), &packed.boundary);
     let (kind, radius, table) = (&packed.kind, &packed.radius, &model.table);
     hood.list = VerletList::build_with_grid(&grid, &packed.position, settings.skin, |i, j| {
         table.pair_range(kind[i], kind[j]).map(|gap| radius[i] + radius[j] + gap)
@@ -329,7 +330,9 @@ fn deepest_neighbour<const D: usize>(packed: &Packed<D>, list: &VerletList, i: u
         .iter()
         .map(|&j| {
             let j = j as usize;
-            let gap = (packed.position[j] - packed.position[i]).norm() - packed.radius[i] - packed.radius[j];
+            let gap = packed.boundary.separation(packed.position[j] - packed.position[i]).norm()
+                - packed.radius[i]
+                - packed.radius[j];
             (j, gap)
         })
         .filter(|(_, gap)| gap.is_finite())

@@ -1,6 +1,8 @@
-//! A uniform cell list over the bounding box of the particles, built by counting sort.
+//! A uniform cell list, built by counting sort: over the bounding box of the
+//! particles in open space, over the box itself (with wrap-around adjacency)
+//! in a periodic one.
 
-use tessera_core::{Real, Vector};
+use tessera_core::{Boundary, Real, Vector};
 
 /// Most cells per particle the grid allocates before it widens its cells
 /// (keeps memory bounded when a few particles drift far away).
@@ -19,8 +21,10 @@ const MAX_CELLS_PER_PARTICLE: usize = 4;
 #[derive(Clone, Debug)]
 pub struct CellGrid<const D: usize> {
     origin: Vector<D>,
-    inv_cell: Real,
+    inv_cell: [Real; D],
     dims: [usize; D],
+    /// Box lengths when the grid wraps around (periodic boundary).
+    periodic: Option<Vector<D>>,
     /// `cell_start[c]..cell_start[c+1]` indexes `members` for cell `c`.
     cell_start: Vec<u32>,
     members: Vec<u32>,
@@ -29,16 +33,53 @@ pub struct CellGrid<const D: usize> {
 impl<const D: usize> CellGrid<D> {
     /// Bins `positions` (all finite) into cells of side >= `cell_size` (> 0).
     pub fn build(positions: &[Vector<D>], cell_size: Real) -> Self {
-        let (lo, hi) = bounding_box(positions);
-        let extent = hi - lo;
-        let mut side = cell_size.max(Real::MIN_POSITIVE);
+        Self::build_in(positions, cell_size, &Boundary::Open)
+    }
+
+    /// Bins `positions` within `boundary`: in a periodic box the grid covers the
+    /// box (cells of side >= `cell_size`, as many as fit along each axis) and
+    /// its cells wrap around.
+    ///
+    /// ```
+    /// use tessera_core::{Boundary, Vector};
+    /// use tessera_spatial::CellGrid;
+    /// let b = Boundary::Periodic { origin: Vector::<2>::zeros(), lengths: Vector::<2>::new(10.0, 10.0) };
+    /// let x: Vec<Vector<2>> = vec![[0.5, 5.0].into(), [9.5, 5.0].into(), [15.5, 5.0].into()];
+    /// let grid = CellGrid::build_in(&x, 2.0, &b);
+    /// // 15.5 lies in the box's image of 5.5
+    /// assert_eq!(grid.cell_of(&x[2])[0], 2);
+    /// // the first and last columns are adjacent across the boundary
+    /// let mut seen = Vec::new();
+    /// grid.for_each_adjacent_cell(grid.cell_of(&x[0]), |c| seen.push(c));
+    /// assert!(seen.contains(&grid.linear(grid.cell_of(&x[1]))));
+    /// ```
+    pub fn build_in(positions: &[Vector<D>], cell_size: Real, boundary: &Boundary<D>) -> Self {
         let max_cells = (positions.len() * MAX_CELLS_PER_PARTICLE).max(64);
-        let mut dims = dims_for(&extent, side);
+        let mut side = cell_size.max(Real::MIN_POSITIVE);
+        let (origin, extent, periodic) = match boundary {
+            Boundary::Open => {
+                let (lo, hi) = bounding_box(positions);
+                (lo, hi - lo, None)
+            }
+            Boundary::Periodic { origin, lengths } => (*origin, *lengths, Some(*lengths)),
+        };
+        let dims_at = |side: Real| match periodic {
+            None => dims_for(&extent, side),
+            Some(l) => std::array::from_fn(|d| {
+                let n = (l[d] / side).floor();
+                if n.is_finite() && n >= 1.0 { n as usize } else { 1 }
+            }),
+        };
+        let mut dims = dims_at(side);
         while dims.iter().product::<usize>() > max_cells {
             side *= 2.0;
-            dims = dims_for(&extent, side);
+            dims = dims_at(side);
         }
-        let mut grid = Self { origin: lo, inv_cell: 1.0 / side, dims, cell_start: Vec::new(), members: Vec::new() };
+        let inv_cell = std::array::from_fn(|d| match periodic {
+            None => 1.0 / side,
+            Some(l) => dims[d] as Real / l[d],
+        });
+        let mut grid = Self { origin, inv_cell, dims, periodic, cell_start: Vec::new(), members: Vec::new() };
         let n_cells = dims.iter().product::<usize>();
         let cells: Vec<usize> = positions.iter().map(|x| grid.linear(grid.cell_of(x))).collect();
         let mut start = vec![0u32; n_cells + 1];
@@ -59,15 +100,30 @@ impl<const D: usize> CellGrid<D> {
         grid
     }
 
-    /// Grid coordinates of the cell holding `x` (clamped to the grid).
+    /// Grid coordinates of the cell holding `x` (clamped to the grid; in a
+    /// periodic box, of `x`'s image in the box).
     #[inline]
     pub fn cell_of(&self, x: &Vector<D>) -> [usize; D] {
         let mut c = [0usize; D];
         for (d, slot) in c.iter_mut().enumerate() {
-            let f = ((x[d] - self.origin[d]) * self.inv_cell).floor();
+            let offset = match &self.periodic {
+                None => x[d] - self.origin[d],
+                Some(l) => (x[d] - self.origin[d]).rem_euclid(l[d]),
+            };
+            let f = (offset * self.inv_cell[d]).floor();
             *slot = if f <= 0.0 { 0 } else { (f as usize).min(self.dims[d] - 1) };
         }
         c
+    }
+
+    /// The separation `d = x_j - x_i` as the grid's boundary sees it (the
+    /// minimum image in a periodic box).
+    #[inline]
+    pub fn separation(&self, d: Vector<D>) -> Vector<D> {
+        match &self.periodic {
+            None => d,
+            Some(l) => tessera_core::boundary::minimum_image(d, l),
+        }
     }
 
     /// Row-major linear index of grid coordinates `c`.
@@ -88,25 +144,45 @@ impl<const D: usize> CellGrid<D> {
     }
 
     /// Calls `visit` with the linear index of every cell within one cell of `c`
-    /// (the 3^D block, clipped at the grid edges), in ascending linear order.
+    /// (the 3^D block: clipped at the grid edges in open space, wrapped around
+    /// in a periodic box), each cell once.
     #[inline]
     pub fn for_each_adjacent_cell(&self, c: [usize; D], mut visit: impl FnMut(usize)) {
-        let lo: [usize; D] = std::array::from_fn(|d| c[d].saturating_sub(1));
-        let hi: [usize; D] = std::array::from_fn(|d| (c[d] + 1).min(self.dims[d] - 1));
-        let mut cur = lo;
+        // per axis, the (at most 3) distinct coordinates of the block
+        let mut axis = [[0usize; 3]; D];
+        let mut count = [0usize; D];
+        for d in 0..D {
+            let n = self.dims[d];
+            if self.periodic.is_some() && n < 3 {
+                count[d] = n;
+                for (k, slot) in axis[d].iter_mut().take(n).enumerate() {
+                    *slot = k;
+                }
+            } else if self.periodic.is_some() {
+                axis[d] = [(c[d] + n - 1) % n, c[d], (c[d] + 1) % n];
+                count[d] = 3;
+            } else {
+                let (lo, hi) = (c[d].saturating_sub(1), (c[d] + 1).min(n - 1));
+                count[d] = hi - lo + 1;
+                for (k, slot) in axis[d].iter_mut().take(count[d]).enumerate() {
+                    *slot = lo + k;
+                }
+            }
+        }
+        let mut pick = [0usize; D];
         loop {
-            visit(self.linear(cur));
+            visit(self.linear(std::array::from_fn(|d| axis[d][pick[d]])));
             let mut d = D;
             loop {
                 if d == 0 {
                     return;
                 }
                 d -= 1;
-                if cur[d] < hi[d] {
-                    cur[d] += 1;
+                if pick[d] + 1 < count[d] {
+                    pick[d] += 1;
                     break;
                 }
-                cur[d] = lo[d];
+                pick[d] = 0;
             }
         }
     }

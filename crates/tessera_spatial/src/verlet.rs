@@ -1,7 +1,7 @@
 //! A full Verlet neighbour list in compressed-row form, and its brute-force reference.
 
 use rayon::prelude::*;
-use tessera_core::{Real, Vector};
+use tessera_core::{Boundary, Real, Vector};
 
 use crate::{CHUNK, CellGrid};
 
@@ -32,12 +32,27 @@ impl VerletList {
     where
         F: Fn(usize, usize) -> Option<Real> + Sync,
     {
-        let grid = CellGrid::build(positions, max_range + skin);
+        Self::build_in(positions, max_range, skin, &Boundary::Open, range)
+    }
+
+    /// [`Self::build`] within `boundary`: in a periodic box, distances are
+    /// minimum images (each box length must be at least twice `max_range + skin`).
+    pub fn build_in<const D: usize, F>(
+        positions: &[Vector<D>],
+        max_range: Real,
+        skin: Real,
+        boundary: &Boundary<D>,
+        range: F,
+    ) -> Self
+    where
+        F: Fn(usize, usize) -> Option<Real> + Sync,
+    {
+        let grid = CellGrid::build_in(positions, max_range + skin, boundary);
         Self::build_with_grid(&grid, positions, skin, range)
     }
 
     /// Builds the list on an existing grid whose cells are at least
-    /// `max_range + skin` wide.
+    /// `max_range + skin` wide (distances as the grid's boundary sees them).
     pub fn build_with_grid<const D: usize, F>(grid: &CellGrid<D>, positions: &[Vector<D>], skin: Real, range: F) -> Self
     where
         F: Fn(usize, usize) -> Option<Real> + Sync,
@@ -60,7 +75,7 @@ impl VerletList {
                             }
                             if let Some(r) = range(i, j_index) {
                                 let reach = r + skin;
-                                if (positions[j_index] - xi).norm_squared() < reach * reach {
+                                if grid.separation(positions[j_index] - xi).norm_squared() < reach * reach {
                                     found.push(j);
                                 }
                             }
@@ -106,19 +121,20 @@ impl VerletList {
     }
 }
 
-/// The O(N^2) reference: for each `i`, every `j` with `|x_i - x_j| < range(i, j) + skin`.
+/// The O(N^2) reference: for each `i`, every `j` with `|x_i - x_j| < range(i, j) + skin`
+/// (the minimum image of `x_j - x_i` in a periodic `boundary`).
 pub fn brute_force_neighbours<const D: usize>(
     positions: &[Vector<D>],
     skin: Real,
+    boundary: &Boundary<D>,
     range: impl Fn(usize, usize) -> Option<Real>,
 ) -> Vec<Vec<u32>> {
     (0..positions.len())
         .map(|i| {
             (0..positions.len())
                 .filter(|&j| {
-                    j != i
-                        && range(i, j)
-                            .is_some_and(|r| (positions[j] - positions[i]).norm_squared() < (r + skin) * (r + skin))
+                    let d = boundary.separation(positions[j] - positions[i]);
+                    j != i && range(i, j).is_some_and(|r| d.norm_squared() < (r + skin) * (r + skin))
                 })
                 .map(|j| j as u32)
                 .collect()
@@ -139,14 +155,24 @@ mod tests {
     }
 
     fn matches_brute_force<const D: usize>() {
-        for (seed, skin) in [(1, 0.0), (2, 0.05), (3, 0.25)] {
-            let (x, r) = random_cloud::<D>(600, 6.0, seed);
-            // kinds by index parity; odd-odd pairs are "blank" (never interact)
-            let range = |i: usize, j: usize| (i.is_multiple_of(2) || j.is_multiple_of(2)).then(|| r[i] + r[j] + 0.4);
-            let list = VerletList::build(&x, 0.6 + 0.4, skin, range);
-            let reference = brute_force_neighbours(&x, skin, range);
-            for (i, expected) in reference.iter().enumerate() {
-                assert_eq!(list.neighbours(i), expected.as_slice(), "particle {i}, skin {skin}");
+        // open space, and a periodic box of side 6 (the cloud fills it; particles
+        // also placed beyond it are binned by their image)
+        let periodic = Boundary::Periodic { origin: Vector::<D>::zeros(), lengths: Vector::<D>::repeat(6.0) };
+        for boundary in [Boundary::Open, periodic] {
+            for (seed, skin) in [(1, 0.0), (2, 0.05), (3, 0.25)] {
+                let (mut x, r) = random_cloud::<D>(600, 6.0, seed);
+                if boundary.is_periodic() {
+                    x[0][0] += 12.0;
+                    x[1][D - 1] -= 6.0;
+                }
+                // kinds by index parity; odd-odd pairs are "blank" (never interact)
+                let range =
+                    |i: usize, j: usize| (i.is_multiple_of(2) || j.is_multiple_of(2)).then(|| r[i] + r[j] + 0.4);
+                let list = VerletList::build_in(&x, 0.6 + 0.4, skin, &boundary, range);
+                let reference = brute_force_neighbours(&x, skin, &boundary, range);
+                for (i, expected) in reference.iter().enumerate() {
+                    assert_eq!(list.neighbours(i), expected.as_slice(), "particle {i}, skin {skin}, {boundary:?}");
+                }
             }
         }
     }

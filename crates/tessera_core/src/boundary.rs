@@ -1,0 +1,84 @@
+//! The domain's boundary: open space, or a periodic box.
+//!
+//! In a periodic box a particle near one face interacts with the images of the
+//! particles near the opposite face. Positions are never wrapped (a particle's
+//! trajectory stays continuous, like LAMMPS's image flags); every separation is
+//! taken as its minimum image instead, which is exact as long as every box
+//! length is at least twice the longest interaction range plus the skin (the
+//! builder checks this).
+
+use serde::{Deserialize, Serialize};
+
+use crate::Vector;
+
+/// Open space or a box periodic along every axis.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Boundary<const D: usize> {
+    /// No boundary: separations are plain differences.
+    #[default]
+    Open,
+    /// A box `[origin, origin + lengths)` repeated along every axis.
+    Periodic {
+        /// The box's lowest corner, m.
+        origin: Vector<D>,
+        /// Its side lengths, m (each > 0).
+        lengths: Vector<D>,
+    },
+}
+
+impl<const D: usize> Boundary<D> {
+    /// The separation `d = x_j - x_i` as the boundary sees it: `d` itself in open
+    /// space, its minimum image in a periodic box.
+    ///
+    /// ```
+    /// use tessera_core::{Boundary, Vector};
+    /// let b = Boundary::Periodic { origin: Vector::<2>::zeros(), lengths: Vector::<2>::new(10.0, 10.0) };
+    /// assert_eq!(b.separation(Vector::<2>::new(9.0, -1.0)), Vector::<2>::new(-1.0, -1.0));
+    /// assert_eq!(Boundary::<2>::Open.separation(Vector::<2>::new(9.0, 0.0)), Vector::<2>::new(9.0, 0.0));
+    /// ```
+    #[inline]
+    pub fn separation(&self, d: Vector<D>) -> Vector<D> {
+        match self {
+            Self::Open => d,
+            Self::Periodic { lengths, .. } => minimum_image(d, lengths),
+        }
+    }
+
+    /// `x` brought into the box (unchanged in open space).
+    #[inline]
+    pub fn wrap(&self, x: Vector<D>) -> Vector<D> {
+        match self {
+            Self::Open => x,
+            Self::Periodic { origin, lengths } => {
+                Vector::<D>::from_fn(|d, _| origin[d] + (x[d] - origin[d]).rem_euclid(lengths[d]))
+            }
+        }
+    }
+
+    /// Whether the box repeats.
+    pub fn is_periodic(&self) -> bool {
+        matches!(self, Self::Periodic { .. })
+    }
+}
+
+/// The minimum image of `d` in a box of side `lengths`.
+#[inline]
+pub fn minimum_image<const D: usize>(d: Vector<D>, lengths: &Vector<D>) -> Vector<D> {
+    Vector::<D>::from_fn(|k, _| d[k] - lengths[k] * (d[k] / lengths[k]).round())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrapping_lands_in_the_box_and_images_are_shortest() {
+        let b =
+            Boundary::Periodic { origin: Vector::<3>::new(-1.0, 0.0, 0.0), lengths: Vector::<3>::new(4.0, 2.0, 1.0) };
+        let x = b.wrap(Vector::<3>::new(-5.5, 2.5, -0.25));
+        assert_eq!(x, Vector::<3>::new(-1.5 + 4.0, 0.5, 0.75));
+        let d = b.separation(Vector::<3>::new(3.0, 1.5, 0.4));
+        assert_eq!(d, Vector::<3>::new(-1.0, -0.5, 0.4));
+    }
+}
