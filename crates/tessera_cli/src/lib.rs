@@ -2,8 +2,10 @@
 //!
 //! The `tessera` command as a library: [`run`] (a scene through its protocol
 //! into a run directory), [`check`] (validate and estimate), [`render`] (a frame
-//! to PNG) and the exit code of every failure ([`CliError`]).
+//! to PNG), [`bench`] (a peer workload, timed) and the exit code of every
+//! failure ([`CliError`]).
 
+mod bench;
 mod check;
 mod error;
 mod observe;
@@ -12,6 +14,7 @@ mod render;
 mod run;
 mod scene_io;
 
+pub use bench::{BenchOptions, BenchReport, bench};
 pub use check::check;
 pub use error::CliError;
 pub use registry::rules;

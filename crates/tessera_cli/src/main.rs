@@ -70,6 +70,21 @@ enum Command {
         #[arg(long, default_value_t = 1000)]
         width: u32,
     },
+    /// Time a peer workload of the benchmark kit through the engine (the
+    /// last line: `particle_steps_per_s=<x> pair_evals_per_s=<y>`).
+    Bench {
+        /// `hertz-short` (W1; `hertz-short-table` is the same law) or `long-attraction` (W2).
+        workload: String,
+        /// Particles (even).
+        #[arg(long, default_value_t = 10_000)]
+        n: usize,
+        /// Timed steps.
+        #[arg(long, default_value_t = 300)]
+        steps: u64,
+        /// Worker threads (0: one per core).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+    },
     /// Print the JSON Schema of scene files.
     Schema,
 }
@@ -111,6 +126,13 @@ fn execute(cli: Cli) -> Result<(), CliError> {
             Ok(())
         }
         Command::Render { frame, out, colour_by, width } => tessera_cli::render(&frame, &out, colour_by.into(), width),
+        Command::Bench { workload, n, steps, threads } => {
+            let report = tessera_cli::bench(&tessera_cli::BenchOptions { workload, n, steps, threads })?;
+            for line in report.lines() {
+                println!("{line}");
+            }
+            Ok(())
+        }
         Command::Schema => {
             println!("{}", serde_json::to_string_pretty(&tessera_scene::schema()).unwrap_or_default());
             Ok(())

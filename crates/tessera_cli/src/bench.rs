@@ -1,0 +1,121 @@
+//! `tessera bench`: a peer workload through the same engine path as `tessera
+//! run` (the ECS world, the step schedule, pack, neighbours, forces,
+//! integration and writeback), timed, with the benchmark kit's last line:
+//! `particle_steps_per_s=<x> pair_evals_per_s=<y>`.
+
+use std::time::Instant;
+
+use tessera_bench::workload::{self, Workload};
+use tessera_core::{Boundary, Real, Vector};
+use tessera_mechanics::PairLaw;
+use tessera_sim::Sim;
+use tessera_spatial::VerletList;
+
+use crate::CliError;
+
+/// What to run.
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    /// The kit's workload name (`hertz-short`, `hertz-short-table`, `long-attraction`).
+    pub workload: String,
+    /// Particles (even).
+    pub n: usize,
+    /// Timed steps.
+    pub steps: u64,
+    /// Worker threads (0: one per core).
+    pub threads: usize,
+}
+
+/// What a bench run measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BenchReport {
+    /// Wall time of the timed steps, s (building the simulation, its first
+    /// neighbour list and the pair counts are not timed).
+    pub loop_time: Real,
+    /// Directed pairs within the cutoff per particle, at the start and the end.
+    pub neighbours: (Real, Real),
+    /// Neighbour-list entries (full list, with skin) per particle at the end.
+    pub listed: Real,
+    /// Neighbour-list rebuilds in the timed steps.
+    pub rebuilds: u64,
+    /// Particles.
+    pub n: usize,
+    /// Timed steps.
+    pub steps: u64,
+}
+
+impl BenchReport {
+    /// Particle-steps per second.
+    pub fn particle_steps_per_s(&self) -> Real {
+        self.n as Real * self.steps as Real / self.loop_time
+    }
+
+    /// Directed in-cutoff pair evaluations per second (mean of start and end).
+    pub fn pair_evals_per_s(&self) -> Real {
+        0.5 * (self.neighbours.0 + self.neighbours.1) * self.n as Real * self.steps as Real / self.loop_time
+    }
+
+    /// The two lines the command prints; the last is the kit's format.
+    pub fn lines(&self) -> [String; 2] {
+        [
+            format!(
+                "loop_time_s={:.6} neighbours_per_particle_start={:.2} neighbours_per_particle_end={:.2} \
+                 listed_per_particle={:.2} list_builds={}",
+                self.loop_time, self.neighbours.0, self.neighbours.1, self.listed, self.rebuilds
+            ),
+            format!(
+                "particle_steps_per_s={:.6e} pair_evals_per_s={:.6e}",
+                self.particle_steps_per_s(),
+                self.pair_evals_per_s()
+            ),
+        ]
+    }
+}
+
+/// Runs the workload.
+pub fn bench(options: &BenchOptions) -> Result<BenchReport, CliError> {
+    let w = Workload::from_name(&options.workload).ok_or_else(|| {
+        CliError::BadInput(format!(
+            "WORKLOAD: {:?} names no workload (known: {})",
+            options.workload,
+            Workload::NAMES.join(", ")
+        ))
+    })?;
+    if options.n < 2 || !options.n.is_multiple_of(2) {
+        return Err(CliError::BadInput(format!("--n: must be even and at least 2, got {}", options.n)));
+    }
+    let lattice = workload::lattice(options.n)
+        .ok_or_else(|| CliError::BadInput(format!("--n: no lattice of {} particles", options.n)))?;
+    let boundary = Boundary::Periodic {
+        origin: Vector::<2>::zeros(),
+        lengths: Vector::<2>::new(lattice.lengths[0], lattice.lengths[1]),
+    };
+    let mut sim = workload::builder(w, &lattice, options.threads)
+        .build()
+        .map_err(|e| CliError::BadInput(format!("the workload does not build: {e}")))?;
+    let start = in_cutoff(&mut sim, w, &boundary);
+    let rebuilds = sim.neighbour_rebuilds();
+    let clock = Instant::now();
+    sim.run_steps(options.steps).map_err(|e| CliError::Unstable(e.to_string()))?;
+    let loop_time = clock.elapsed().as_secs_f64();
+    let rebuilds = sim.neighbour_rebuilds() - rebuilds;
+    let end = in_cutoff(&mut sim, w, &boundary);
+    let n = options.n as Real;
+    Ok(BenchReport {
+        loop_time,
+        neighbours: (start as Real / n, end as Real / n),
+        listed: sim.neighbour_entries() as Real / n,
+        rebuilds,
+        n: options.n,
+        steps: options.steps,
+    })
+}
+
+/// Directed pairs within the workload's cutoff (`R_i + R_j` plus its range).
+fn in_cutoff<L: PairLaw>(sim: &mut Sim<2, L>, w: Workload, boundary: &Boundary<2>) -> usize {
+    let particles = sim.particles();
+    let x: Vec<Vector<2>> = particles.iter().map(|p| p.position).collect();
+    let r: Vec<Real> = particles.iter().map(|p| p.radius).collect();
+    let largest = 2.0 * workload::class_radius(workload::CLASSES - 1) + w.range();
+    VerletList::build_in(&x, largest, 0.0, boundary, |i, j| Some(r[i] + r[j] + w.range())).entries()
+}
