@@ -137,6 +137,11 @@ impl PairLaw for WorkloadLaw {
         c.range
     }
 
+    #[inline]
+    fn radius_beyond_contact(&self, _: &WorkloadCoefficients) -> bool {
+        false
+    }
+
     /// Positive is attraction: `-K_H sqrt(R_eff) alpha^1.5` in overlap,
     /// `-K_A alpha` (that is `K_A (r - s)`) within the range beyond contact.
     #[inline]
@@ -311,7 +316,9 @@ mod tests {
     #[test]
     fn the_force_is_hertz_in_overlap_and_linear_beyond() {
         let law = Workload::LongAttraction.law();
-        let c = law.mix(&kinds().get(tessera::core::KindId(0)).clone(), &kinds().get(tessera::core::KindId(0)).clone(), true).unwrap();
+        let c = law
+            .mix(&kinds().get(tessera::core::KindId(0)).clone(), &kinds().get(tessera::core::KindId(0)).clone(), true)
+            .unwrap();
         // delta = 0.01, R_eff = 0.07: 1000 sqrt(0.07) 0.01^1.5 repulsive
         assert!((law.force(&c, 0.01, 0.07) + 1000.0 * 0.07f64.sqrt() * 0.001).abs() < 1e-12);
         // gap 1: attraction K_A * 1

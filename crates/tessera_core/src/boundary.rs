@@ -1,11 +1,14 @@
 //! The domain's boundary: open space, or a periodic box.
 //!
 //! In a periodic box a particle near one face interacts with the images of the
-//! particles near the opposite face. Positions are never wrapped (a particle's
-//! trajectory stays continuous, like LAMMPS's image flags); every separation is
-//! taken as its minimum image instead, which is exact as long as every box
-//! length is at least twice the longest interaction range plus the skin (the
-//! builder checks this).
+//! particles near the opposite face. Every separation is taken as its minimum
+//! image, which is exact as long as every box length is at least twice the
+//! longest listed distance (the builder checks this). The engine brings
+//! positions into the box when it builds a simulation and at every
+//! neighbour-list rebuild (as LAMMPS does when it re-neighbours); between
+//! rebuilds a particle moves less than the skin, so a separation is then never
+//! more than one box length from its image, and [`near_image`] (one compare per
+//! axis, no rounding) finds it.
 
 use serde::{Deserialize, Serialize};
 
@@ -62,7 +65,31 @@ impl<const D: usize> Boundary<D> {
     }
 }
 
-/// The minimum image of `d` in a box of side `lengths`.
+/// The minimum image of `d` in a box of side `lengths`, for `|d|` below 1.5
+/// box lengths along each axis (positions in the box, moved less than the
+/// skin since): one correction per axis, without the rounding of
+/// [`minimum_image`].
+///
+/// ```
+/// use tessera_core::{Vector, boundary::near_image};
+/// let l = Vector::<2>::new(10.0, 10.0);
+/// assert_eq!(near_image(Vector::<2>::new(9.0, -6.0), &l), Vector::<2>::new(-1.0, 4.0));
+/// ```
+#[inline]
+pub fn near_image<const D: usize>(d: Vector<D>, lengths: &Vector<D>) -> Vector<D> {
+    Vector::<D>::from_fn(|k, _| {
+        let (x, l) = (d[k], lengths[k]);
+        if x > 0.5 * l {
+            x - l
+        } else if x < -0.5 * l {
+            x + l
+        } else {
+            x
+        }
+    })
+}
+
+/// The minimum image of `d` in a box of side `lengths`, for any `d`.
 #[inline]
 pub fn minimum_image<const D: usize>(d: Vector<D>, lengths: &Vector<D>) -> Vector<D> {
     Vector::<D>::from_fn(|k, _| d[k] - lengths[k] * (d[k] / lengths[k]).round())

@@ -7,7 +7,7 @@
 //! neighbours in list order: results are bit-identical on any thread count.
 
 use rayon::prelude::*;
-use tessera_core::{Boundary, Real, Vector, boundary::minimum_image};
+use tessera_core::{Boundary, Real, Vector, boundary::near_image};
 use tessera_spatial::{CHUNK, VerletList};
 
 use crate::{InteractionTable, PairLaw, Relation, law::equivalent_radius};
@@ -155,16 +155,27 @@ fn particle_sum<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: boo
             continue;
         };
         let rj = p.radius[j];
-        let d = if PERIODIC { minimum_image(p.position[j] - xi, &lengths) } else { p.position[j] - xi };
+        let d = if PERIODIC { near_image(p.position[j] - xi, &lengths) } else { p.position[j] - xi };
         let reach = ri + rj + law.range(c);
         let r2 = d.norm_squared();
         if r2 > reach * reach {
             continue;
         }
-        let (n, r) = direction(d, p.id[i], p.id[j]);
-        let alpha = ri + rj - r;
-        let f = law.force(c, alpha, equivalent_radius(ri, rj));
-        sum.force += n * f;
+        let alpha;
+        let f;
+        if r2 > 0.0 {
+            let r = r2.sqrt();
+            alpha = ri + rj - r;
+            let r_star = if alpha >= 0.0 || law.radius_beyond_contact(c) { equivalent_radius(ri, rj) } else { 0.0 };
+            f = law.force(c, alpha, r_star);
+            // n f = d (f / r): one division per pair
+            sum.force += d * (f / r);
+        } else {
+            let (n, _) = direction(d, p.id[i], p.id[j]);
+            alpha = ri + rj;
+            f = law.force(c, alpha, equivalent_radius(ri, rj));
+            sum.force += n * f;
+        }
         if CONTACT && alpha >= 0.0 {
             sum.contact += f.abs();
         }

@@ -38,6 +38,13 @@ pub trait PairLaw: Clone + fmt::Debug + Send + Sync + 'static {
     /// Force on I along `n_IJ` (positive: attraction) at overlap `alpha`.
     fn force(&self, c: &Self::Coefficients, alpha: Real, r_star: Real) -> Real;
 
+    /// Whether [`Self::force`] reads `r_star` for separated particles
+    /// (`alpha < 0`). When it does not, the kernel skips computing the
+    /// equivalent radius (a division) for every pair that is not in contact.
+    fn radius_beyond_contact(&self, _c: &Self::Coefficients) -> bool {
+        true
+    }
+
     /// Tangent stiffness `|dF/dalpha|` at overlap `alpha`, N/m.
     fn stiffness(&self, c: &Self::Coefficients, alpha: Real, r_star: Real) -> Real;
 
@@ -221,6 +228,12 @@ impl PairLaw for PaperLaw {
     #[inline]
     fn range(&self, c: &PaperCoefficients) -> Real {
         c.influence_radius
+    }
+
+    /// Only readings with the radius in the linear branch use it there.
+    #[inline]
+    fn radius_beyond_contact(&self, c: &PaperCoefficients) -> bool {
+        c.linear_factors.1 != 0.0
     }
 
     /// Eqs 1 and 4: `F^a - P(alpha)`, zero (both terms) beyond the influence radius.

@@ -574,7 +574,8 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         };
         for (n, p) in self.particles.iter().enumerate() {
             let radius = p.radius.unwrap_or(model.kinds.get(p.kind).radius);
-            structure::spawn_particle(&mut world, ParticleId(n as u64), p, radius, self.track_contact);
+            let p = ParticleSpec { position: self.boundary.wrap(p.position), ..p.clone() };
+            structure::spawn_particle(&mut world, ParticleId(n as u64), &p, radius, self.track_contact);
         }
         let pair_type = pair_type_critical_step(
             &model.law,

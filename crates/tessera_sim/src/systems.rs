@@ -129,6 +129,12 @@ fn rebuild<L: PairLaw, const D: usize>(
     settings: &Settings,
     slots: &mut Query<&mut PackSlot>,
 ) {
+    if packed.boundary.is_periodic() {
+        // into the box, so that separations stay within one box length of their
+        // image until the next rebuild (the kernel's near image relies on it)
+        let boundary = packed.boundary;
+        packed.position.iter_mut().for_each(|x| *x = boundary.wrap(*x));
+    }
     let cell = list_cell_size(packed, model, settings);
     let order =
         CellGrid::build_in(&packed.position, cell, &packed.boundary).spatial_order(&packed.position, &packed.id);
