@@ -42,6 +42,8 @@ pub struct BenchReport {
     pub n: usize,
     /// Timed steps.
     pub steps: u64,
+    /// Wall time per stage of the step over the timed steps, s, in step order.
+    pub stages: Vec<(String, Real)>,
 }
 
 impl BenchReport {
@@ -55,9 +57,17 @@ impl BenchReport {
         0.5 * (self.neighbours.0 + self.neighbours.1) * self.n as Real * self.steps as Real / self.loop_time
     }
 
-    /// The two lines the command prints; the last is the kit's format.
-    pub fn lines(&self) -> [String; 2] {
+    /// The lines the command prints; the last is the kit's format.
+    pub fn lines(&self) -> [String; 3] {
+        let total: Real = self.stages.iter().map(|(_, t)| t).sum();
+        let shares: Vec<String> = self
+            .stages
+            .iter()
+            .filter(|(_, t)| *t > 0.0)
+            .map(|(name, t)| format!("{name}={:.1}%", 100.0 * t / total.max(Real::MIN_POSITIVE)))
+            .collect();
         [
+            format!("stage_share {}", shares.join(" ")),
             format!(
                 "loop_time_s={:.6} neighbours_per_particle_start={:.2} neighbours_per_particle_end={:.2} \
                  listed_per_particle={:.2} list_builds={}",
@@ -91,14 +101,22 @@ pub fn bench(options: &BenchOptions) -> Result<BenchReport, CliError> {
         lengths: Vector::<2>::new(lattice.lengths[0], lattice.lengths[1]),
     };
     let mut sim = workload::builder(w, &lattice, options.threads)
+        .time_stages(true)
         .build()
         .map_err(|e| CliError::BadInput(format!("the workload does not build: {e}")))?;
     let start = in_cutoff(&mut sim, w, &boundary);
     let rebuilds = sim.neighbour_rebuilds();
+    if let Some(mut times) = sim.stage_times_mut() {
+        times.reset();
+    }
     let clock = Instant::now();
     sim.run_steps(options.steps).map_err(|e| CliError::Unstable(e.to_string()))?;
     let loop_time = clock.elapsed().as_secs_f64();
     let rebuilds = sim.neighbour_rebuilds() - rebuilds;
+    let stages = sim
+        .stage_times()
+        .map(|t| t.stages().map(|(set, d)| (format!("{set:?}").to_lowercase(), d.as_secs_f64())).collect())
+        .unwrap_or_default();
     let end = in_cutoff(&mut sim, w, &boundary);
     let n = options.n as Real;
     Ok(BenchReport {
@@ -108,6 +126,7 @@ pub fn bench(options: &BenchOptions) -> Result<BenchReport, CliError> {
         rebuilds,
         n: options.n,
         steps: options.steps,
+        stages,
     })
 }
 

@@ -89,10 +89,15 @@ pub fn near_image<const D: usize>(d: Vector<D>, lengths: &Vector<D>) -> Vector<D
     })
 }
 
-/// The minimum image of `d` in a box of side `lengths`, for any `d`.
+/// The minimum image of `d` in a box of side `lengths`, for any `d` (the
+/// common case, within 1.5 box lengths, without rounding).
 #[inline]
 pub fn minimum_image<const D: usize>(d: Vector<D>, lengths: &Vector<D>) -> Vector<D> {
-    Vector::<D>::from_fn(|k, _| d[k] - lengths[k] * (d[k] / lengths[k]).round())
+    let near = near_image(d, lengths);
+    Vector::<D>::from_fn(|k, _| {
+        let (x, l) = (d[k], lengths[k]);
+        if x.abs() <= 1.5 * l { near[k] } else { x - l * (x / l).round() }
+    })
 }
 
 #[cfg(test)]

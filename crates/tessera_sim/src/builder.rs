@@ -185,6 +185,7 @@ pub struct SimBuilder<const D: usize, L: PairLaw = PaperLaw> {
     /// Kinds and radii rules may create beyond the initial particles.
     expected: Vec<(KindId, Real)>,
     boundary: Boundary<D>,
+    time_stages: bool,
     seed: u64,
 }
 
@@ -222,6 +223,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
             cell_sensing: Vec::new(),
             expected: Vec::new(),
             boundary: Boundary::Open,
+            time_stages: false,
             seed: 0,
         }
     }
@@ -309,6 +311,13 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
     /// ```
     pub fn boundary(mut self, boundary: Boundary<D>) -> Self {
         self.boundary = boundary;
+        self
+    }
+
+    /// Accumulate the wall time of each stage of the step ([`crate::StageTimes`],
+    /// read with [`crate::Sim::stage_times`]); off by default.
+    pub fn time_stages(mut self, on: bool) -> Self {
+        self.time_stages = on;
         self
     }
 
@@ -677,6 +686,10 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
             systems::integrate::<L, D>.in_set(TesseraSet::Integrate),
             systems::writeback::<D>.in_set(TesseraSet::Writeback),
         ));
+        if self.time_stages {
+            world.insert_resource(crate::StageTimes::default());
+            crate::stage_clock::add_markers(&mut schedule);
+        }
         for deferred in self.deferred {
             deferred(&mut world, &mut schedule);
         }

@@ -198,6 +198,29 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         self.world.resource::<Neighbourhood<D>>().rebuilds
     }
 
+    /// Wall time per stage so far, when the builder asked for it
+    /// ([`crate::SimBuilder::time_stages`]).
+    ///
+    /// ```
+    /// use tessera_core::{KindRegistry, Vector};
+    /// use tessera_sim::{ParticleSpec, SimBuilder, TesseraSet};
+    /// let c = KindRegistry::paper().id("C").unwrap();
+    /// let mut b = SimBuilder::<2>::new().threads(1).time_stages(true);
+    /// b.add_particle(ParticleSpec::new(c, Vector::<2>::zeros()));
+    /// let mut sim = b.build().unwrap();
+    /// sim.run_steps(5).unwrap();
+    /// let times = sim.stage_times().unwrap();
+    /// assert_eq!(times.stages().count(), TesseraSet::ALL.len());
+    /// ```
+    pub fn stage_times(&self) -> Option<&crate::StageTimes> {
+        self.world.get_resource::<crate::StageTimes>()
+    }
+
+    /// Mutable stage times (to reset them after a warm-up).
+    pub fn stage_times_mut(&mut self) -> Option<bevy_ecs::world::Mut<'_, crate::StageTimes>> {
+        self.world.get_resource_mut::<crate::StageTimes>()
+    }
+
     /// Directed neighbour-list entries (pairs within range plus skin).
     pub fn neighbour_entries(&self) -> usize {
         self.world.resource::<Neighbourhood<D>>().list.entries()

@@ -5,8 +5,10 @@
 //! the pair passes run on the packed buffers.
 
 use bevy_ecs::{
+    change_detection::DetectChangesMut,
     entity::Entity,
-    system::{Query, Res, ResMut},
+    query::{Changed, Or},
+    system::{ParamSet, Query, Res, ResMut},
 };
 use tessera_core::{
     CellId, CellMember, ContactForce, ExternalForce, Force, InstabilityError, InstabilityQuantity, Kind, PackSlot,
@@ -21,6 +23,23 @@ use tessera_mechanics::{
 use tessera_spatial::{CellGrid, VerletList};
 
 use crate::resources::{Clock, Halt, Model, Neighbourhood, Packed, Settings, WallSet};
+
+/// The pack stage's queries: every particle (for a re-layout), and the
+/// components changed since the last pack.
+type PackQueries<'w, 's, const D: usize> = ParamSet<
+    'w,
+    's,
+    (
+        PackQuery<'static, 'static, D>,
+        ChangedQuery<(&'static Kind, Option<&'static CellMember>), Or<(Changed<Kind>, Changed<CellMember>)>>,
+        ChangedQuery<&'static Radius, Changed<Radius>>,
+        ChangedQuery<&'static Position<D>, Changed<Position<D>>>,
+        ChangedQuery<&'static Velocity<D>, Changed<Velocity<D>>>,
+    ),
+>;
+
+/// A component (or components) and the slot, of the particles that pass `F`.
+type ChangedQuery<C, F> = Query<'static, 'static, (C, &'static PackSlot), F>;
 
 type PackQuery<'w, 's, const D: usize> = Query<
     'w,
@@ -40,19 +59,20 @@ type PackQuery<'w, 's, const D: usize> = Query<
 /// Copies components into the packed buffers; a changed layout is gathered anew.
 pub(crate) fn pack<const D: usize>(
     mut packed: ResMut<Packed<D>>,
-    mut particles: PackQuery<D>,
+    mut queries: PackQueries<D>,
     external: Query<&ExternalForce<D>>,
     halt: Res<Halt>,
 ) {
     if halt.0.is_some() {
         return;
     }
-    let count = particles.iter().len();
+    let count = queries.p0().iter().len();
     let relayout = packed.layout_dirty
         || count != packed.len()
-        || particles.iter().any(|(.., slot)| *slot == PackSlot::UNASSIGNED);
+        || queries.p0().iter().any(|(.., slot)| *slot == PackSlot::UNASSIGNED);
     let packed = &mut *packed;
     if relayout {
+        let mut particles = queries.p0();
         packed.entity.clear();
         packed.id.clear();
         packed.kind.clear();
@@ -72,21 +92,29 @@ pub(crate) fn pack<const D: usize>(
         }
         packed.layout_dirty = true;
     } else {
-        for (_, _, kind, x, v, r, cell, slot) in particles.iter() {
+        // only what changed since the last pack: writeback bypasses change
+        // detection, so these are the changes of rules, edits and users
+        for ((kind, cell), slot) in queries.p1().iter() {
             let s = slot.0 as usize;
             // a kind change alters pair ranges: the neighbour list must be rebuilt
             packed.layout_dirty |= packed.kind[s] != kind.0.0;
             packed.kind[s] = kind.0.0;
             packed.cell[s] = cell.map_or(CellId::NONE_PACKED, |c| c.0.0);
-            packed.radius[s] = r.0;
-            packed.position[s] = x.0;
-            packed.velocity[s] = v.0;
+        }
+        for (r, slot) in queries.p2().iter() {
+            packed.radius[slot.0 as usize] = r.0;
+        }
+        for (x, slot) in queries.p3().iter() {
+            packed.position[slot.0 as usize] = x.0;
+        }
+        for (v, slot) in queries.p4().iter() {
+            packed.velocity[slot.0 as usize] = v.0;
         }
     }
     packed.external.clear();
     if !external.is_empty() {
         packed.external.resize(count, Vector::zeros());
-        for (entity, .., slot) in particles.iter() {
+        for (entity, .., slot) in queries.p0().iter() {
             if let Ok(f) = external.get(entity) {
                 packed.external[slot.0 as usize] = f.0;
             }
@@ -363,15 +391,17 @@ pub(crate) fn writeback<const D: usize>(packed: Res<Packed<D>>, mut particles: W
     if halt.0.is_some() {
         return;
     }
+    // without marking the components changed: the next pack copies only what
+    // others change
     for (slot, mut x, mut v, force, contact) in particles.iter_mut() {
         let s = slot.0 as usize;
-        x.0 = packed.position[s];
-        v.0 = packed.velocity[s];
+        x.bypass_change_detection().0 = packed.position[s];
+        v.bypass_change_detection().0 = packed.velocity[s];
         if let Some(mut f) = force {
-            f.0 = packed.total_force[s];
+            f.bypass_change_detection().0 = packed.total_force[s];
         }
         if let Some(mut c) = contact {
-            c.0 = packed.sums[s].contact;
+            c.bypass_change_detection().0 = packed.sums[s].contact;
         }
     }
 }
