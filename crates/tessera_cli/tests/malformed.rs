@@ -112,6 +112,16 @@ const CASES: &[(&str, &[&str], &str)] = &[
         "interactions.pairs[0].influence_radius",
     ),
     (
+        "periodic box too small for the reach",
+        &["periodic={\"origin\": [0, 0], \"lengths\": [1e-6, 1e-6]}"],
+        "periodic.lengths[0]",
+    ),
+    (
+        "periodic box of the wrong dimension",
+        &["periodic={\"origin\": [0, 0, 0], \"lengths\": [1, 1]}"],
+        "periodic.origin",
+    ),
+    (
         "rule named twice",
         &[
             "rules=[{\"rule\": \"growth_division\", \"params\": {\"rate\": 1e-6}}, {\"rule\": \"growth_division\", \"params\": {\"rate\": 2e-6}}]",

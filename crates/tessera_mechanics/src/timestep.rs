@@ -210,8 +210,10 @@ pub fn configuration_critical_step<L: PairLaw, const D: usize>(
         .into_par_iter()
         .map(|chunk| {
             let mut best = CriticalStep::unconstrained();
+            // one buffer per chunk, not an allocation per particle
+            let mut contacts = Vec::new();
             for i in chunk * CHUNK..((chunk + 1) * CHUNK).min(p.len()) {
-                best = best.min(particle_critical_step(law, table, dynamics, p, list, scene, t, i));
+                best = best.min(particle_critical_step(law, table, dynamics, p, list, scene, t, i, &mut contacts));
             }
             best
         })
@@ -229,13 +231,14 @@ fn particle_critical_step<L: PairLaw, const D: usize>(
     scene: &SceneExtent<D>,
     t: Real,
     i: usize,
+    contacts: &mut Vec<(Real, Option<KindInertia>, Option<usize>)>,
 ) -> CriticalStep {
     let me = scene.inertia[p.kind[i] as usize];
     if !me.mobile() {
         return CriticalStep::unconstrained();
     }
     // (stiffness k_IJ, other body's inertia if mobile)
-    let mut contacts: Vec<(Real, Option<KindInertia>, Option<usize>)> = Vec::new();
+    contacts.clear();
     let ri = p.radius[i];
     for &j in list.neighbours(i) {
         let j = j as usize;
@@ -277,7 +280,7 @@ fn particle_critical_step<L: PairLaw, const D: usize>(
         Dynamics::Inertial => {
             let mut lambda = stiffness_sum / me.mass;
             let mut zeta = (drag + me.medium_drag) / me.mass;
-            for (k, other, _) in &contacts {
+            for (k, other, _) in contacts.iter() {
                 if let Some(o) = other {
                     let scale = 1.0 / (me.mass * o.mass).sqrt();
                     lambda += k * scale;
@@ -289,7 +292,7 @@ fn particle_critical_step<L: PairLaw, const D: usize>(
         Dynamics::Overdamped => {
             let g = drag + me.medium_drag;
             let mut lambda = stiffness_sum / g;
-            for (k, other, _) in &contacts {
+            for (k, other, _) in contacts.iter() {
                 if let Some(o) = other {
                     lambda += k / (g * (o.drag + o.medium_drag)).sqrt();
                 }

@@ -81,6 +81,10 @@ pub fn resolve(mut scene: Scene, seed: Option<u64>) -> Scene {
             }
         }
     }
+    if let Some(b) = &mut scene.periodic {
+        scale(&mut b.origin);
+        scale(&mut b.lengths);
+    }
     for w in &mut scene.walls {
         scale(&mut w.point);
         w.velocity.iter_mut().for_each(scale);
@@ -392,6 +396,8 @@ fn engine_error(e: BuildError, pair_base: usize) -> SceneError {
                 format!("numerics.{}", p.field)
             } else if let Some(rest) = p.field.strip_prefix("kinds.") {
                 format!("kinds.set.{rest}")
+            } else if let Some(rest) = p.field.strip_prefix("boundary.") {
+                format!("periodic.{rest}")
             } else {
                 p.field
             };
@@ -451,6 +457,16 @@ pub fn prepare_with<const D: usize>(scene: &Scene, rules: &RuleRegistry<D>) -> R
         .guard(Guard { max_step_fraction: numerics.max_step_fraction })
         .seed(scene.seed)
         .track_contact_force(true);
+    if let Some(b) = &scene.periodic {
+        let vector = |field: &str, v: &[f64]| {
+            if v.len() != D {
+                return Err(err(format!("periodic.{field}"), format!("{v:?}"), format!("must have {D} components")));
+            }
+            Ok(Vector::<D>::from_fn(|d, _| v[d]))
+        };
+        let (origin, lengths) = (vector("origin", &b.origin)?, vector("lengths", &b.lengths)?);
+        builder = builder.boundary(tessera_core::Boundary::Periodic { origin, lengths });
+    }
     if let Some(skin) = numerics.skin {
         if !(skin.is_finite() && skin >= 0.0) {
             return Err(err("numerics.skin", skin, "must be finite and >= 0"));

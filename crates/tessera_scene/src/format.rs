@@ -54,6 +54,9 @@ pub struct Scene {
     /// Walls and plates (planes).
     #[serde(default)]
     pub walls: Vec<WallEntry>,
+    /// A periodic box (in `length_unit`); absent: open space.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub periodic: Option<PeriodicBox>,
     /// Integrator, time step, neighbour skin and guard.
     #[serde(default)]
     pub numerics: Numerics,
@@ -65,6 +68,16 @@ pub struct Scene {
     /// What the run writes, and how often.
     #[serde(default)]
     pub outputs: Outputs,
+}
+
+/// A box repeated along every axis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PeriodicBox {
+    /// The box's lowest corner.
+    pub origin: Vec<f64>,
+    /// Its side lengths (each at least twice the longest listed distance).
+    pub lengths: Vec<f64>,
 }
 
 /// Unit of the scene's geometry.
