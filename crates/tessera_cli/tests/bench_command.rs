@@ -1,0 +1,35 @@
+//! `tessera bench`: the benchmark kit's last-line format, and its errors.
+
+use tessera_cli::{BenchOptions, bench};
+
+fn options(workload: &str, n: usize) -> BenchOptions {
+    BenchOptions { workload: workload.to_string(), n, steps: 20, threads: 1 }
+}
+
+#[test]
+fn a_small_run_prints_the_kits_last_line() {
+    let report = bench(&options("long-attraction", 1000)).unwrap();
+    let lines = report.lines();
+    let last = lines.last().unwrap();
+    let fields: Vec<(&str, f64)> = last
+        .split(' ')
+        .map(|kv| {
+            let (k, v) = kv.split_once('=').unwrap();
+            (k, v.parse().unwrap())
+        })
+        .collect();
+    assert_eq!(fields.iter().map(|f| f.0).collect::<Vec<_>>(), ["particle_steps_per_s", "pair_evals_per_s"]);
+    assert!(fields.iter().all(|f| f.1 > 0.0 && f.1.is_finite()));
+    // the kit's lattice at the kit's density: about 128 neighbours within the W2 cutoff
+    assert!((report.neighbours.0 - 127.8).abs() < 3.0, "{:?}", report.neighbours);
+    assert!(lines[0].starts_with("stage_share ") && lines[0].contains("forces="), "{}", lines[0]);
+}
+
+#[test]
+fn bad_workloads_and_sizes_are_bad_input() {
+    for (w, n, names) in [("hertz-long", 1000, "WORKLOAD"), ("hertz-short", 1001, "--n"), ("hertz-short", 0, "--n")] {
+        let e = bench(&options(w, n)).unwrap_err();
+        assert_eq!(e.exit_code(), 2, "{e}");
+        assert!(e.to_string().starts_with(names), "{e}");
+    }
+}
