@@ -11,6 +11,7 @@ mod damping;
 mod determinism;
 mod drag;
 mod equilibrium;
+mod extremes;
 mod hertz_collision;
 mod neighbours;
 mod oscillator;
