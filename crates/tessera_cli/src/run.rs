@@ -421,7 +421,10 @@ fn run_in<const D: usize>(
         }
     };
     let mut prepared = tessera_scene::prepare_with::<D>(scene, &crate::registry::rules::<D>())?;
-    prepared.builder = prepared.builder.threads(options.threads);
+    // the stage clock costs nine clock reads per step (a fraction of a
+    // microsecond against steps of milliseconds): every run reports where its
+    // time went, in summary.json's `stage_seconds`
+    prepared.builder = prepared.builder.threads(options.threads).time_stages(true);
     let (mut sim, plan) = prepared.build()?;
     let dir = options.out.as_path();
     for sub in ["frames", "images"] {
@@ -651,6 +654,11 @@ fn run_in<const D: usize>(
         "neighbour_rebuilds": sim.neighbour_rebuilds(),
         "metrics": metrics,
     });
+    if let Some(times) = sim.stage_times() {
+        let stages: serde_json::Map<String, serde_json::Value> =
+            times.stages().map(|(set, d)| (format!("{set:?}").to_lowercase(), json!(d.as_secs_f64()))).collect();
+        summary["stage_seconds"] = serde_json::Value::Object(stages);
+    }
     if let Some(SimError::Unstable(e)) = &failure {
         summary["error"] = json!({
             "message": e.to_string(),
