@@ -110,6 +110,9 @@ struct Outline<const D: usize> {
     centre: Vector<D>,
     /// Membrane centres, ordered by angle in 2D.
     points: Vec<Vector<D>>,
+    /// 3D: each membrane particle's unit direction from the centre and its
+    /// distance, computed once for the inside tests.
+    directions: Vec<(Vector<D>, Real)>,
 }
 
 impl<const D: usize> Outline<D> {
@@ -124,7 +127,19 @@ impl<const D: usize> Outline<D> {
                 da[1].atan2(da[0]).total_cmp(&db[1].atan2(db[0]))
             });
         }
-        Some(Self { centre, points })
+        let directions = if D == 2 {
+            Vec::new()
+        } else {
+            points
+                .iter()
+                .map(|p| {
+                    let d = p - centre;
+                    let r = d.norm();
+                    (if r > 0.0 { d / r } else { d }, r)
+                })
+                .collect()
+        };
+        Some(Self { centre, points, directions })
     }
 
     /// Polygon area (2D) or mean-radius sphere volume (3D).
@@ -180,12 +195,8 @@ impl<const D: usize> Outline<D> {
             if r == 0.0 {
                 return true;
             }
-            let nearest = self
-                .points
-                .iter()
-                .map(|p| p - self.centre)
-                .max_by(|a, b| (a.dot(&d) / a.norm()).total_cmp(&(b.dot(&d) / b.norm())));
-            nearest.is_some_and(|m| r <= m.norm())
+            let nearest = self.directions.iter().max_by(|a, b| a.0.dot(&d).total_cmp(&b.0.dot(&d)));
+            nearest.is_some_and(|(_, radius)| r <= *radius)
         }
     }
 }
