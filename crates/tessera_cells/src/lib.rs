@@ -24,4 +24,4 @@
 
 mod measure;
 
-pub use measure::{Anatomy, Basement, CellMeasure, ParticleView, measure};
+pub use measure::{Anatomy, Basement, CellMeasure, ParticleView, measure, measure_paper};

@@ -61,6 +61,47 @@ pub struct Basement<const D: usize> {
     pub particles: Vec<(Vector<D>, Real)>,
 }
 
+impl<const D: usize> Basement<D> {
+    /// The basement membranes of a state: the walls (kind, a point, the unit
+    /// normal) and the particles of kind `bm`; none without a `bm` kind.
+    pub fn of_kind(
+        bm: Option<KindId>,
+        walls: impl IntoIterator<Item = (KindId, Vector<D>, Vector<D>)>,
+        view: &ParticleView<D>,
+    ) -> Self {
+        let Some(bm) = bm else { return Self::default() };
+        Self {
+            walls: walls.into_iter().filter(|w| w.0 == bm).map(|(_, point, normal)| (point, normal)).collect(),
+            particles: (0..view.kind.len())
+                .filter(|&i| view.kind[i] == bm)
+                .map(|i| (view.position[i], view.radius[i]))
+                .collect(),
+        }
+    }
+}
+
+/// Measures every cell of a state with the paper's anatomy (M around C, NM
+/// around N), the walls and particles of kind `BM` being basement membranes.
+///
+/// ```
+/// use tessera_cells::{ParticleView, measure_paper};
+/// use tessera_core::{KindRegistry, Vector};
+/// let kinds = KindRegistry::paper();
+/// let c = kinds.id("C").unwrap();
+/// let x = [Vector::<2>::zeros()];
+/// let view = ParticleView { position: &x, radius: &[0.25e-6], kind: &[c], cell: &[Some(3)] };
+/// let cells = measure_paper(&view, &kinds, []);
+/// assert_eq!(cells[0].cell, 3);
+/// ```
+pub fn measure_paper<const D: usize>(
+    view: &ParticleView<D>,
+    kinds: &KindRegistry,
+    walls: impl IntoIterator<Item = (KindId, Vector<D>, Vector<D>)>,
+) -> Vec<CellMeasure<D>> {
+    let basement = Basement::of_kind(kinds.id("BM"), walls, view);
+    measure(view, &Anatomy::paper(kinds), &basement, D)
+}
+
 /// The particles of a state, as parallel slices.
 #[derive(Clone, Copy, Debug)]
 pub struct ParticleView<'a, const D: usize> {

@@ -95,25 +95,12 @@ pub fn metrics(frame: &Frame, masses: &[Real]) -> Vec<(&'static str, f64)> {
 /// Every cell's measurements in a frame; basement membranes are the walls and
 /// particles of kind `BM`.
 pub fn cells<const D: usize, L: PairLaw>(sim: &Sim<D, L>, frame: &Frame) -> Vec<tessera_cells::CellMeasure<D>> {
-    let kinds = sim.kinds();
-    let bm = kinds.id("BM");
     let v = |p: &[f64; 3]| tessera_core::Vector::<D>::from_fn(|i, _| p[i]);
     let position: Vec<_> = frame.position.iter().map(v).collect();
     let kind: Vec<_> = frame.kind.iter().map(|&k| tessera_core::KindId(k as u16)).collect();
     let cell: Vec<_> = frame.cell.iter().map(|&c| (c >= 0).then_some(c as u64)).collect();
     let time = sim.clock().time;
-    let basement = tessera_cells::Basement {
-        walls: sim
-            .walls()
-            .iter()
-            .filter(|w| Some(w.kind) == bm)
-            .map(|w| (w.origin + w.velocity * time, w.normal))
-            .collect(),
-        particles: (0..position.len())
-            .filter(|&i| Some(kind[i]) == bm)
-            .map(|i| (position[i], frame.radius[i]))
-            .collect(),
-    };
     let view = tessera_cells::ParticleView { position: &position, radius: &frame.radius, kind: &kind, cell: &cell };
-    tessera_cells::measure(&view, &tessera_cells::Anatomy::paper(kinds), &basement, D)
+    let walls = sim.walls().iter().map(|w| (w.kind, w.position_at(time), w.normal));
+    tessera_cells::measure_paper(&view, sim.kinds(), walls)
 }

@@ -18,7 +18,7 @@ use bevy_ecs::{
     schedule::{IntoScheduleConfigs, SystemSet},
     system::{Res, ResMut},
 };
-use tessera_cells::{Anatomy, Basement, CellMeasure, ParticleView};
+use tessera_cells::{CellMeasure, ParticleView};
 use tessera_core::{CellId, KindId, Real};
 use tessera_mechanics::PairLaw;
 
@@ -111,25 +111,11 @@ fn measure_cells<L: PairLaw, const D: usize>(
     clock: Res<Clock>,
     mut out: ResMut<CellAggregates<D>>,
 ) {
-    let kinds = &model.kinds;
-    let bm = kinds.id("BM");
     let kind: Vec<KindId> = packed.kind.iter().map(|&k| KindId(k)).collect();
     let cell: Vec<Option<u64>> = packed.cell.iter().map(|&c| (c != CellId::NONE_PACKED).then_some(c)).collect();
-    let basement = Basement {
-        walls: walls
-            .walls
-            .iter()
-            .filter(|w| Some(w.kind) == bm)
-            .map(|w| (w.position_at(clock.time), w.normal))
-            .collect(),
-        particles: (0..kind.len())
-            .filter(|&i| Some(kind[i]) == bm)
-            .map(|i| (packed.position[i], packed.radius[i]))
-            .collect(),
-    };
     let view = ParticleView { position: &packed.position, radius: &packed.radius, kind: &kind, cell: &cell };
-    out.cells =
-        tessera_cells::measure(&view, &Anatomy::paper(kinds), &basement, D).into_iter().map(|m| (m.cell, m)).collect();
+    let walls = walls.walls.iter().map(|w| (w.kind, w.position_at(clock.time), w.normal));
+    out.cells = tessera_cells::measure_paper(&view, &model.kinds, walls).into_iter().map(|m| (m.cell, m)).collect();
     let mut contacts: BTreeMap<u64, BTreeMap<u64, Real>> = BTreeMap::new();
     for i in 0..hood.list.len().min(cell.len()) {
         let Some(a) = cell[i] else { continue };
