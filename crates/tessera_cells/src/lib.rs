@@ -6,6 +6,9 @@
 //! [`CellMeasure`] per cell: particle counts by kind, centroid, area (2D) or
 //! volume (3D), aspect ratio, height, contact with a basement membrane, and
 //! seepage (compartment particles found outside their membrane).
+//! [`plate_force_eq13`] scales a 2D section's plate contacts to the paper's
+//! axisymmetric cell (eq 13); [`layer_shape`] reads an epithelial layer's
+//! buckles, apical heights and detached cells.
 //!
 //! ```
 //! use tessera_cells::{Anatomy, Basement, ParticleView, measure};
@@ -22,6 +25,10 @@
 //! assert_eq!(cells[0].seepage, 0);
 //! ```
 
+mod layer;
 mod measure;
+mod plate_force;
 
+pub use layer::{BUCKLE_THRESHOLD, LayerShape, layer_shape};
 pub use measure::{Anatomy, Basement, CellMeasure, ParticleView, measure, measure_paper};
+pub use plate_force::{PlateContact, plate_force_eq13, plate_force_geometric};

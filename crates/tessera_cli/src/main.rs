@@ -45,6 +45,30 @@ enum Command {
         #[arg(long)]
         resume: Option<PathBuf>,
     },
+    /// Run a parameter grid (`--out`), plan it as a Slurm job array (`--plan`),
+    /// or gather a planned sweep's results (`--collect`) into `sweep.csv` and
+    /// `contact_sheet.png`.
+    #[command(group(clap::ArgGroup::new("mode").required(true).args(["out", "plan", "collect"])))]
+    Sweep {
+        /// The sweep file (JSON; not needed with --collect).
+        #[arg(required_unless_present = "collect")]
+        sweep: Option<PathBuf>,
+        /// Plan the sweep into this new directory and run it here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Plan the sweep into this new directory: resolved scenes and `sweep.sbatch`.
+        #[arg(long)]
+        plan: Option<PathBuf>,
+        /// Gather the results of the sweep planned in this directory.
+        #[arg(long)]
+        collect: Option<PathBuf>,
+        /// Runs at a time with --out (0: one per core).
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
+        /// Worker threads of each run with --out. Results do not depend on it.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+    },
     /// Validate a scene and print its kinds, counts, time step and estimates.
     Check {
         /// The scene file (JSON).
@@ -119,6 +143,27 @@ fn execute(cli: Cli) -> Result<(), CliError> {
             let options = RunOptions { scene, out: out.clone(), threads, seed, sets, resume, progress };
             let report = tessera_cli::run(&options, &interrupt)?;
             eprintln!("done: {} steps, {:.4e} s simulated; results in {}", report.steps, report.time, out.display());
+            Ok(())
+        }
+        Command::Sweep { sweep, out, plan, collect, jobs, threads } => {
+            let mode = match (out, plan, collect) {
+                (Some(d), _, _) => tessera_cli::SweepMode::Run(d),
+                (_, Some(d), _) => tessera_cli::SweepMode::Plan(d),
+                (_, _, Some(d)) => tessera_cli::SweepMode::Collect(d),
+                _ => return Err(CliError::BadInput("one of --out, --plan or --collect is needed".into())),
+            };
+            let interrupt = Arc::new(AtomicBool::new(false));
+            let flag = interrupt.clone();
+            let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+            let report = tessera_cli::sweep(&tessera_cli::SweepOptions { sweep, mode, jobs, threads }, &interrupt)?;
+            if report.done > 0 || report.runs == 0 {
+                eprintln!(
+                    "{} of {} runs done; sweep.csv and contact_sheet.png in {}",
+                    report.done,
+                    report.runs,
+                    report.dir.display()
+                );
+            }
             Ok(())
         }
         Command::Check { scene, seed, sets } => {

@@ -92,15 +92,52 @@ pub fn metrics(frame: &Frame, masses: &[Real]) -> Vec<(&'static str, f64)> {
     vec![("kinetic_energy_J", kinetic), ("max_speed_m_per_s", max_speed), ("max_contact_force_N", max_contact)]
 }
 
+/// A frame's particles in the form the cell measures read.
+struct Columns<const D: usize> {
+    position: Vec<tessera_core::Vector<D>>,
+    kind: Vec<tessera_core::KindId>,
+    cell: Vec<Option<u64>>,
+}
+
+impl<const D: usize> Columns<D> {
+    fn of(frame: &Frame) -> Self {
+        let v = |p: &[f64; 3]| tessera_core::Vector::<D>::from_fn(|i, _| p[i]);
+        Self {
+            position: frame.position.iter().map(v).collect(),
+            kind: frame.kind.iter().map(|&k| tessera_core::KindId(k as u16)).collect(),
+            cell: frame.cell.iter().map(|&c| (c >= 0).then_some(c as u64)).collect(),
+        }
+    }
+
+    fn view<'a>(&'a self, frame: &'a Frame) -> tessera_cells::ParticleView<'a, D> {
+        tessera_cells::ParticleView {
+            position: &self.position,
+            radius: &frame.radius,
+            kind: &self.kind,
+            cell: &self.cell,
+        }
+    }
+}
+
 /// Every cell's measurements in a frame; basement membranes are the walls and
 /// particles of kind `BM`.
 pub fn cells<const D: usize, L: PairLaw>(sim: &Sim<D, L>, frame: &Frame) -> Vec<tessera_cells::CellMeasure<D>> {
-    let v = |p: &[f64; 3]| tessera_core::Vector::<D>::from_fn(|i, _| p[i]);
-    let position: Vec<_> = frame.position.iter().map(v).collect();
-    let kind: Vec<_> = frame.kind.iter().map(|&k| tessera_core::KindId(k as u16)).collect();
-    let cell: Vec<_> = frame.cell.iter().map(|&c| (c >= 0).then_some(c as u64)).collect();
+    let columns = Columns::<D>::of(frame);
     let time = sim.clock().time;
-    let view = tessera_cells::ParticleView { position: &position, radius: &frame.radius, kind: &kind, cell: &cell };
     let walls = sim.walls().iter().map(|w| (w.kind, w.position_at(time), w.normal));
-    tessera_cells::measure_paper(&view, sim.kinds(), walls)
+    tessera_cells::measure_paper(&columns.view(frame), sim.kinds(), walls)
+}
+
+/// The epithelial layer's shape on the first wall of kind `BM`, when the scene
+/// has one and cells (`tessera_cells::layer_shape`).
+pub fn layer<const D: usize, L: PairLaw>(
+    sim: &Sim<D, L>,
+    frame: &Frame,
+    cells: &[tessera_cells::CellMeasure<D>],
+) -> Option<tessera_cells::LayerShape> {
+    let bm = sim.kinds().id("BM")?;
+    let time = sim.clock().time;
+    let wall = sim.walls().iter().find(|w| w.kind == bm)?;
+    let columns = Columns::<D>::of(frame);
+    tessera_cells::layer_shape(&columns.view(frame), cells, sim.kinds().id("M"), (wall.position_at(time), wall.normal))
 }

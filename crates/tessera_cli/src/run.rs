@@ -91,6 +91,10 @@ const METRICS_HEADER: &[&str] = &[
     "cells",
     "seepage",
     "aspect_ratio_max",
+    "aspect_ratio_mean",
+    "buckles",
+    "max_height_um",
+    "detached_cells",
 ];
 const WALLS_HEADER: &[&str] = &[
     "time_s",
@@ -105,7 +109,8 @@ const WALLS_HEADER: &[&str] = &[
     "force_z_N",
     "normal_force_N",
 ];
-const FORCE_HEADER: &[&str] = &["time_s", "step", "wall", "displacement_m", "strain", "force_N"];
+const FORCE_HEADER: &[&str] =
+    &["time_s", "step", "wall", "displacement_m", "strain", "force_N", "force_eq13_N", "force_geometric_N"];
 
 /// Runs a scene as `tessera run` does.
 pub fn run(options: &RunOptions, interrupt: &AtomicBool) -> Result<RunReport, CliError> {
@@ -268,7 +273,14 @@ fn measure<const D: usize>(sim: &mut Sim<D, PaperLaw>, walls: &[WallInfo<D>], ph
     let cells = observe::cells(sim, &frame);
     let seepage: usize = cells.iter().map(|c| c.seepage).sum();
     let aspect = cells.iter().map(|c| c.aspect_ratio).fold(0.0, Real::max);
+    let aspect_mean = cells.iter().map(|c| c.aspect_ratio).sum::<Real>() / cells.len().max(1) as Real;
+    let layer = observe::layer(sim, &frame, &cells);
     row.extend([cells.len().to_string(), seepage.to_string(), num(aspect)]);
+    row.push(if cells.is_empty() { String::new() } else { num(aspect_mean) });
+    match &layer {
+        Some(l) => row.extend([l.buckles.to_string(), num(l.max_height * 1e6), l.detached_cells.to_string()]),
+        None => row.extend([String::new(), String::new(), String::new()]),
+    }
     let mut m = Measurement { metrics: row, walls: Vec::new(), force: Vec::new(), named: Vec::new() };
     m.named = metrics.iter().map(|(k, v)| (k.to_string(), *v)).collect();
     m.named.extend([
@@ -276,6 +288,16 @@ fn measure<const D: usize>(sim: &mut Sim<D, PaperLaw>, walls: &[WallInfo<D>], ph
         ("seepage".to_string(), seepage as f64),
         ("aspect_ratio_max".to_string(), aspect),
     ]);
+    if !cells.is_empty() {
+        m.named.push(("aspect_ratio_mean".to_string(), aspect_mean));
+    }
+    if let Some(l) = &layer {
+        m.named.extend([
+            ("buckles".to_string(), l.buckles as f64),
+            ("max_height_um".to_string(), l.max_height * 1e6),
+            ("detached_cells".to_string(), l.detached_cells as f64),
+        ]);
+    }
     let reactions = sim.wall_reactions().to_vec();
     for (i, info) in walls.iter().enumerate() {
         let w = &sim.walls()[i];
@@ -300,6 +322,7 @@ fn measure<const D: usize>(sim: &mut Sim<D, PaperLaw>, walls: &[WallInfo<D>], ph
         ]);
         if info.moving {
             let strain = info.reference_length.map(|l| t / l);
+            let section = (D == 2).then(|| section_plate_forces(sim, &frame, &masses, i));
             m.force.push(vec![
                 num(clock.time),
                 clock.step.to_string(),
@@ -307,9 +330,15 @@ fn measure<const D: usize>(sim: &mut Sim<D, PaperLaw>, walls: &[WallInfo<D>], ph
                 num(t),
                 strain.map_or(String::new(), num),
                 num(normal_force),
+                section.map_or(String::new(), |(f, _)| num(f)),
+                section.map_or(String::new(), |(_, g)| num(g)),
             ]);
             if let Some(strain) = strain {
                 m.named.push((format!("wall.{}.strain", info.name), strain));
+            }
+            if let Some((eq13, geometric)) = section {
+                m.named.push((format!("wall.{}.force_eq13_N", info.name), eq13));
+                m.named.push((format!("wall.{}.force_geometric_N", info.name), geometric));
             }
         }
         m.named.push((format!("wall.{}.travel_m", info.name), t));
@@ -317,6 +346,35 @@ fn measure<const D: usize>(sim: &mut Sim<D, PaperLaw>, walls: &[WallInfo<D>], ph
     }
     m.named.push(("neighbour_entries".into(), sim.neighbour_entries() as f64));
     m
+}
+
+/// A 2D section's force on wall `index` scaled to the axisymmetric 3D cell:
+/// eq 13 literally and the geometric count (`tessera_cells::plate_force_eq13`).
+/// The axis of symmetry passes through the centroid of the mobile particles.
+fn section_plate_forces<const D: usize>(
+    sim: &mut Sim<D, PaperLaw>,
+    frame: &tessera_io::Frame,
+    masses: &[Real],
+    index: usize,
+) -> (Real, Real) {
+    let (mut sum, mut count) = (Vector::<D>::zeros(), 0usize);
+    for (x, &k) in frame.position.iter().zip(&frame.kind) {
+        if masses.get(k as usize).is_some_and(|m| m.is_finite()) {
+            sum += Vector::<D>::from_fn(|d, _| x[d]);
+            count += 1;
+        }
+    }
+    let axis = sum / count.max(1) as Real;
+    let normal = sim.walls()[index].normal;
+    let contacts: Vec<tessera_cells::PlateContact<D>> = sim
+        .wall_contacts(index)
+        .into_iter()
+        .map(|c| tessera_cells::PlateContact { position: c.position, radius: c.radius, force: c.normal_force })
+        .collect();
+    (
+        tessera_cells::plate_force_eq13(&contacts, &axis, &normal),
+        tessera_cells::plate_force_geometric(&contacts, &axis, &normal),
+    )
 }
 
 /// The header of `cells.csv`: counts by kind, then the measurements.
@@ -586,10 +644,19 @@ fn run_in<const D: usize>(
                 }
             }
         };
+        if plan.images_at_phase_ends {
+            write_picture(&mut sim, &plan, &dir.join(format!("images/{}.png", phase.name)))?;
+        }
         let clock = sim.clock();
-        phase_log.push(
-            json!({"name": phase.name, "end_step": clock.step, "end_time_s": clock.time, "stopped_by": stopped_by}),
-        );
+        let at_end: serde_json::Map<String, Value> =
+            measure(&mut sim, &walls, &phase.name).named.into_iter().map(|(k, v)| (k, json!(v))).collect();
+        phase_log.push(json!({
+            "name": phase.name,
+            "end_step": clock.step,
+            "end_time_s": clock.time,
+            "stopped_by": stopped_by,
+            "metrics": at_end,
+        }));
         phase_index += 1;
     }
     bar.finish_and_clear();
@@ -619,7 +686,7 @@ fn run_in<const D: usize>(
         write_frame(&mut sim, &mut out)?;
     }
     write_picture(&mut sim, &plan, &dir.join("final.png"))?;
-    write_force_plot(&out, dir)?;
+    write_force_plots(&out, dir)?;
     out.flush()?;
 
     let status = if failure.is_some() {
@@ -730,21 +797,30 @@ fn write_checkpoint<const D: usize>(
     write_atomic(&path, text.as_bytes()).map_err(|e| io(&path, e))
 }
 
-fn write_force_plot(out: &Outputs, dir: &Path) -> Result<(), CliError> {
-    if out.force.is_empty() {
-        return Ok(());
-    }
-    let mut series: Vec<Series> = Vec::new();
-    for row in out.force.rows() {
-        let (Ok(x), Ok(y)) = (row[3].parse::<f64>(), row[5].parse::<f64>()) else { continue };
-        match series.iter_mut().find(|s| s.name == row[2]) {
-            Some(s) => s.points.push((x, y)),
-            None => series.push(Series { name: row[2].clone(), points: vec![(x, y)] }),
+/// The force-displacement plots: the wall reaction (`force_displacement.svg`)
+/// and, for a 2D section, eq 13's plate force (`force_eq13.svg`).
+fn write_force_plots(out: &Outputs, dir: &Path) -> Result<(), CliError> {
+    let plots = [
+        (5, "force_displacement.svg", "Force against wall displacement", "force on the wall (N)"),
+        (6, "force_eq13.svg", "Plate force (eq 13) against wall displacement", "eq 13 plate force (N)"),
+    ];
+    for (column, file, title, y_label) in plots {
+        let mut series: Vec<Series> = Vec::new();
+        for row in out.force.rows() {
+            let (Ok(x), Ok(y)) = (row[3].parse::<f64>(), row[column].parse::<f64>()) else { continue };
+            match series.iter_mut().find(|s| s.name == row[2]) {
+                Some(s) => s.points.push((x, y)),
+                None => series.push(Series { name: row[2].clone(), points: vec![(x, y)] }),
+            }
         }
+        if series.is_empty() {
+            continue;
+        }
+        let svg = svg_plot(title, "wall displacement (m)", y_label, &series);
+        let path = dir.join(file);
+        write_atomic(&path, svg.as_bytes()).map_err(|e| io(&path, e))?;
     }
-    let svg = svg_plot("Force against wall displacement", "wall displacement (m)", "force on the wall (N)", &series);
-    let path = dir.join("force_displacement.svg");
-    write_atomic(&path, svg.as_bytes()).map_err(|e| io(&path, e))
+    Ok(())
 }
 
 fn progress_bar(enabled: bool, total: u64, position: u64) -> indicatif::ProgressBar {

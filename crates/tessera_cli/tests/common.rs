@@ -1,4 +1,5 @@
-//! A small valid scene the command tests start from.
+//! A small valid scene the command tests start from, and readers of what
+//! the commands write.
 
 use std::path::{Path, PathBuf};
 
@@ -31,4 +32,12 @@ pub fn write_scene(dir: &Path, name: &str, text: &str) -> PathBuf {
     let path = dir.join(name);
     std::fs::write(&path, text).unwrap();
     path
+}
+
+/// A sweep directory's `sweep.csv`, as rows of column -> value.
+#[allow(dead_code)] // not every test binary reads sweeps
+pub fn sweep_rows(dir: &Path) -> Vec<std::collections::BTreeMap<String, String>> {
+    let mut reader = csv::Reader::from_path(dir.join("sweep.csv")).unwrap();
+    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    reader.records().map(|r| header.iter().cloned().zip(r.unwrap().iter().map(String::from)).collect()).collect()
 }

@@ -2,16 +2,19 @@
 //!
 //! What a run leaves for people and tools to read: ParaView frames ([`vtp`],
 //! [`pvd`]), CSV tables ([`Table`]), PNG pictures ([`render_png`]), SVG plots
-//! ([`svg_plot`]), all written atomically ([`write_atomic`]) so that an
+//! ([`svg_plot`]), contact sheets of many runs' pictures ([`contact_sheet`]),
+//! all written atomically ([`write_atomic`]) so that an
 //! interrupted run leaves only complete files.
 
 mod atomic;
+mod contact_sheet;
 mod picture;
 mod plot;
 mod table;
 mod vtp;
 
 pub use atomic::write_atomic;
+pub use contact_sheet::{SheetTile, contact_sheet};
 pub use picture::{Disc, PictureInput, WallMark, category_colour, render_png, scale_bar_length, sequential_colour};
 pub use plot::{Series, svg_plot};
 pub use table::Table;

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use tessera_core::{KindId, Real, Vector};
 use tessera_spatial::CHUNK;
 
-use crate::{PackedParticles, PairLaw, PairSum, Relation, kernel::ForceModel};
+use crate::{InteractionTable, PackedParticles, PairLaw, PairSum, Relation, kernel::ForceModel};
 
 /// A plane wall or plate.
 ///
@@ -84,6 +84,41 @@ impl<const D: usize> Wall<D> {
     pub fn signed_distance(&self, x: &Vector<D>, t: Real) -> Real {
         (x - self.position_at(t)).dot(&self.normal)
     }
+
+    /// The pair-law force of this wall on a particle of packed kind `kind`,
+    /// radius `radius`, at `x` and time `t`: eqs 4-7 with `R_J -> infinity`
+    /// (so `R_IJ = R_I`), along the wall normal, positive when it pushes the
+    /// particle away from the wall. Returns the overlap `alpha` with it, or
+    /// `None` when the pair has no interaction or lies beyond its range.
+    ///
+    /// ```
+    /// use tessera_core::{KindRegistry, Vector};
+    /// use tessera_mechanics::{InteractionSpec, InteractionTable, PaperLaw, Wall};
+    /// let kinds = KindRegistry::paper();
+    /// let table = InteractionTable::build(&PaperLaw::default(), &kinds, &InteractionSpec::paper()).unwrap();
+    /// let (m, plate) = (kinds.id("M").unwrap(), kinds.id("P").unwrap());
+    /// let floor = Wall::<2>::fixed("floor", plate, Vector::<2>::new(0.0, 1.0), Vector::zeros());
+    /// // a membrane particle (R = 0.15 um) centred 0.14 um above the floor overlaps it by 10 nm
+    /// let (push, alpha) = floor
+    ///     .pair_force(&PaperLaw::default(), &table, m.0, &Vector::<2>::new(0.0, 0.14e-6), 0.15e-6, 0.0)
+    ///     .unwrap();
+    /// assert!((alpha - 1e-8).abs() < 1e-20 && push > 0.0);
+    /// ```
+    #[inline]
+    pub fn pair_force<L: PairLaw>(
+        &self,
+        law: &L,
+        table: &InteractionTable<L>,
+        kind: u16,
+        x: &Vector<D>,
+        radius: Real,
+        t: Real,
+    ) -> Option<(Real, Real)> {
+        let c = table.get_packed(kind, self.kind.0, Relation::OtherCell)?;
+        let alpha = radius - self.signed_distance(x, t);
+        // law.force is positive for attraction (towards the wall)
+        (alpha >= -law.range(c)).then(|| (-law.force(c, alpha, radius), alpha))
+    }
 }
 
 /// Adds the wall forces at time `t` to `sums` (and, with drag, counts the walls
@@ -111,15 +146,11 @@ pub fn wall_forces<L: PairLaw, const D: usize>(
                 let i = chunk * CHUNK + k;
                 in_range.clear();
                 for (w, wall) in walls.iter().enumerate() {
-                    let Some(c) = table.get_packed(p.kind[i], wall.kind.0, Relation::OtherCell) else {
+                    let Some((push, alpha)) = wall.pair_force(law, table, p.kind[i], &p.position[i], p.radius[i], t)
+                    else {
                         continue;
                     };
-                    let ri = p.radius[i];
-                    let alpha = ri - wall.signed_distance(&p.position[i], t);
-                    if alpha < -law.range(c) {
-                        continue;
-                    }
-                    let f = wall.normal * -law.force(c, alpha, ri);
+                    let f = wall.normal * push;
                     sum.force += f;
                     reactions[w].contact -= f;
                     if contact && alpha >= 0.0 {

@@ -190,6 +190,8 @@ pub struct Plan<const D: usize> {
     pub colour_by: ColourBy,
     /// Image width, pixels.
     pub width_px: u32,
+    /// Whether `images/<phase>.png` is written at the end of each phase.
+    pub images_at_phase_ends: bool,
     /// Wall names, by index.
     pub wall_names: Vec<String>,
     /// Particles created.
@@ -562,6 +564,7 @@ pub fn prepare_with<const D: usize>(scene: &Scene, rules: &RuleRegistry<D>) -> R
         checkpoint,
         colour_by: outputs.images.colour_by,
         width_px: outputs.images.width_px,
+        images_at_phase_ends: outputs.images.phase_ends,
         wall_names,
         particle_count,
     };
@@ -605,6 +608,16 @@ fn phases<const D: usize>(scene: &Scene, walls: &[String]) -> Result<Vec<Prepare
     let mut out = Vec::new();
     for (i, phase) in scene.protocol.iter().enumerate() {
         let path = format!("protocol[{i}]");
+        let file_safe = !phase.name.is_empty()
+            && phase.name.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
+            && !phase.name.starts_with('.');
+        if scene.outputs.images.phase_ends && !file_safe {
+            return Err(err(
+                format!("{path}.name"),
+                format!("{:?}", phase.name),
+                "must be a file name (letters, digits, '_', '-', '.') when outputs.images.phase_ends is on",
+            ));
+        }
         let mut wall_velocities = Vec::new();
         for (name, v) in &phase.walls {
             let w = wall_index(&format!("{path}.walls"), name)?;

@@ -736,6 +736,11 @@ pub struct Images {
     /// Width of the picture, pixels.
     #[serde(default = "default_width")]
     pub width_px: u32,
+    /// Whether a snapshot `images/<phase>.png` is written as each protocol
+    /// phase ends (e.g. at 10, 20 and 30% strain of a compression split into
+    /// three phases).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub phase_ends: bool,
 }
 
 fn default_width() -> u32 {
@@ -744,7 +749,7 @@ fn default_width() -> u32 {
 
 impl Default for Images {
     fn default() -> Self {
-        Self { every: None, colour_by: ColourBy::default(), width_px: default_width() }
+        Self { every: None, colour_by: ColourBy::default(), width_px: default_width(), phase_ends: false }
     }
 }
 

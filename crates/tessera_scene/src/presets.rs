@@ -52,13 +52,20 @@ fn table2() -> Material {
     }
 }
 
-/// Table 3: E_N = E_NM, F_N^a, k_NM^a, and beta for the nucleus particles (N and NM).
+/// Table 3: E_N = E_NM, F_N^a, k_NM^a, and beta for the nucleus particles (N
+/// and NM). F_N^a and beta_N are applied to NM as well as N, as the header
+/// pairs E_N with E_NM: with E_NM at 1 kPa, Table 2's F_NM^a = 1e-10 N would
+/// let neighbouring NM particles overlap by more than their diameter, and the
+/// nuclear membrane bunches and tears (docs/experiments/nucleus_fig5.md).
 fn table3(name: &'static str, e_kpa: f64, force: f64, stiffness: f64, drag: f64) -> Material {
     let e = e_kpa * 1e3;
     Material {
         name,
-        source: "Table 3 (nucleus calibration); beta_N applied to N and NM",
-        edits: vec![("N", edit(e, Some(force), None, Some(drag))), ("NM", edit(e, None, Some(stiffness), Some(drag)))],
+        source: "Table 3 (nucleus calibration); F_N^a and beta_N applied to N and NM",
+        edits: vec![
+            ("N", edit(e, Some(force), None, Some(drag))),
+            ("NM", edit(e, Some(force), Some(stiffness), Some(drag))),
+        ],
     }
 }
 

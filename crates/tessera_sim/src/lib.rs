@@ -37,7 +37,7 @@ pub use resources::{Clock, Halt, Model, Packed, Settings, WallSet};
 pub use rules::{CurrentPhase, RuleBook, RuleRecord, RuleWhen, Seed};
 pub use schedule::TesseraSet;
 pub use sensing::{Neighbour, Sensing};
-pub use sim::{ForceBreakdown, ParticleSnapshot, Sim, SimError};
+pub use sim::{ForceBreakdown, ParticleSnapshot, Sim, SimError, WallContact};
 pub use stage_clock::StageTimes;
 pub use state::{RestoreError, SavedParticle, SimState};
 pub use structure::{Edit, Edits, NextParticleId};

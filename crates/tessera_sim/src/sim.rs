@@ -49,6 +49,22 @@ pub struct ForceBreakdown<const D: usize> {
     pub neighbours: u32,
 }
 
+/// One particle within reach of a wall, and the wall's pair-law force on it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WallContact<const D: usize> {
+    /// Stable id.
+    pub id: ParticleId,
+    /// Position, m.
+    pub position: Vector<D>,
+    /// Radius, m.
+    pub radius: Real,
+    /// Overlap with the wall, m (negative: apart, inside the influence range).
+    pub overlap: Real,
+    /// The wall's force on the particle along the wall normal, N (positive:
+    /// pushed away from the wall).
+    pub normal_force: Real,
+}
+
 /// A running simulation.
 pub struct Sim<const D: usize, L: PairLaw> {
     world: World,
@@ -181,6 +197,25 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         wall.origin += (wall.velocity - velocity) * time;
         wall.velocity = velocity;
         true
+    }
+
+    /// The particles within reach of wall `index` now, and the wall's pair-law
+    /// force on each (eqs 4-7 against a plane), by ascending id; empty when
+    /// there is no such wall. Computed on request, from the current positions.
+    pub fn wall_contacts(&mut self, index: usize) -> Vec<WallContact<D>> {
+        let time = self.clock().time;
+        let Some(wall) = self.walls().get(index).cloned() else { return Vec::new() };
+        let mut query = self.world.query::<(&Particle, &Kind, &Position<D>, &Radius)>();
+        let model = self.world.resource::<Model<L>>();
+        let mut out: Vec<_> = query
+            .iter(&self.world)
+            .filter_map(|(p, k, x, r)| {
+                let (normal_force, overlap) = wall.pair_force(&model.law, &model.table, k.0.0, &x.0, r.0, time)?;
+                Some(WallContact { id: p.0, position: x.0, radius: r.0, overlap, normal_force })
+            })
+            .collect();
+        out.sort_by_key(|c| c.id);
+        out
     }
 
     /// Each wall's reaction at the last step, N.
