@@ -1,8 +1,11 @@
 //! The engine at the extremes a user can reach: coincident particles, a
-//! particle with no neighbour, an empty scene (with and without a fixed step), a particle thrown far out of the
-//! scene, and stiffnesses five orders of magnitude apart in one scene. Each
-//! either runs with finite numbers or stops with a typed error, never a panic
-//! or a NaN.
+//! particle with no neighbour, an empty scene (with and without a fixed step),
+//! a particle thrown far out of the scene; stiffnesses five orders of
+//! magnitude apart, radii 1:10, drag from none to ten times Table 2's, and
+//! masses six orders apart, each in one scene at the automatic step; and a
+//! million steps of an oscillator whose energy stays in the band theory gives.
+//! Each either runs with finite numbers or stops with a typed error, never a
+//! panic or a NaN.
 
 use tessera::prelude::*;
 
@@ -105,4 +108,71 @@ fn stiffness_five_orders_apart_in_one_scene_is_stable_at_the_automatic_step() {
     let fastest = sim.particles().iter().map(|p| p.velocity.norm()).fold(0.0, f64::max);
     // far below a particle radius per step: bounded
     assert!(fastest * sim.dt() < 0.01 * 0.25e-6, "{fastest} m/s at dt {}", sim.dt());
+}
+
+/// Two variants of the paper's C kind, edited, with every pair between them
+/// and within each.
+fn two_kinds(edit: impl Fn(&mut KindParams, bool)) -> (KindRegistry, [KindId; 2], InteractionSpec<PaperOverride>) {
+    let mut kinds = KindRegistry::paper();
+    let c = kinds.id("C").unwrap();
+    let mut ids = [c; 2];
+    for (slot, (name, second)) in ids.iter_mut().zip([("LO", false), ("HI", true)]) {
+        let mut k = kinds.get(c).clone();
+        k.name = name.into();
+        edit(&mut k, second);
+        *slot = kinds.register(k).unwrap();
+    }
+    (kinds, ids, tessera::mechanics::InteractionSpec::all_pairs(&["LO", "HI"]))
+}
+
+/// A row of ten particles alternating between the two kinds, each pair
+/// overlapping by 10% of the smaller diameter, run 2000 steps at the automatic
+/// step: finite, and no particle moves more than 1% of the smallest radius per
+/// step (the guard's limit is 25%).
+fn alternating_row_stays_bounded(edit: impl Fn(&mut KindParams, bool)) -> Sim<2, PaperLaw> {
+    let (kinds, ids, interactions) = two_kinds(edit);
+    let radius = |k: KindId| kinds.get(k).radius;
+    let smallest = radius(ids[0]).min(radius(ids[1]));
+    let mut b = SimBuilder::<2>::new().kinds(kinds.clone()).interactions(interactions).threads(1);
+    let mut x = 0.0;
+    for i in 0..10 {
+        let kind = ids[i % 2];
+        if i > 0 {
+            x += radius(ids[(i - 1) % 2]) + radius(kind) - 0.2 * smallest;
+        }
+        b.add_particle(ParticleSpec::new(kind, Vector::<2>::new(x, 0.0)));
+    }
+    let mut sim = b.build().unwrap();
+    sim.run_steps(2000).unwrap();
+    assert!(all_finite(&mut sim));
+    let fastest = sim.particles().iter().map(|p| p.velocity.norm()).fold(0.0, f64::max);
+    assert!(fastest * sim.dt() < 0.01 * smallest, "{fastest} m/s at dt {}", sim.dt());
+    sim
+}
+
+#[test]
+fn radii_one_to_ten_in_one_scene_are_stable_at_the_automatic_step() {
+    let mut sim = alternating_row_stays_bounded(|k, second| k.radius = if second { 2.5e-6 } else { 0.25e-6 });
+    // the big particles attract each other (F^a across the 0.4 um gaps) and
+    // press the small ones between them; the contacts hold them: no small
+    // particle is squeezed through, and no overlap passes half a small radius
+    let p = sim.particles();
+    for w in p.windows(2) {
+        assert!(w[1].position[0] > w[0].position[0], "the row's order changed");
+        let overlap = w[0].radius + w[1].radius - (w[1].position - w[0].position).norm();
+        assert!(overlap < 0.125e-6, "overlap {overlap:e} m");
+    }
+}
+
+#[test]
+fn drag_from_none_to_ten_times_table2_is_stable_at_the_automatic_step() {
+    // Table 2: beta = 0.05 kg/s; the damped critical step (case 4's formula) is
+    // the smaller for the heavily damped pairs, and the estimator must see it
+    alternating_row_stays_bounded(|k, second| k.drag = if second { 0.5 } else { 0.0 });
+}
+
+#[test]
+fn masses_six_orders_apart_are_stable_at_the_automatic_step() {
+    // 1e-10 and 1e-4 kg about the default 1e-7 kg: the lightest pairs set the step
+    alternating_row_stays_bounded(|k, second| k.mass = if second { 1e-4 } else { 1e-10 });
 }

@@ -13,6 +13,7 @@ mod drag;
 mod equilibrium;
 mod extremes;
 mod hertz_collision;
+mod long_run;
 mod neighbours;
 mod oscillator;
 mod pair_law;

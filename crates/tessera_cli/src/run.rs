@@ -291,6 +291,11 @@ fn measure<const D: usize>(sim: &mut Sim<D, PaperLaw>, walls: &[WallInfo<D>], ph
     if !cells.is_empty() {
         m.named.push(("aspect_ratio_mean".to_string(), aspect_mean));
     }
+    if sim.kinds().id("BM").is_some() && !cells.is_empty() {
+        let contact = if D == 2 { "bm_contact_length_mean_m" } else { "bm_contact_area_mean_m2" };
+        let mean = cells.iter().map(|c| c.basement_contact).sum::<Real>() / cells.len() as Real;
+        m.named.push((contact.to_string(), mean));
+    }
     if let Some(l) = &layer {
         m.named.extend([
             ("buckles".to_string(), l.buckles as f64),

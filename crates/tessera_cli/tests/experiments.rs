@@ -55,3 +55,35 @@ fn nucleus_force_rises_convexly_and_orders_by_stiffness() {
         assert!(force[0][s] < force[1][s] && force[1][s] < force[2][s], "at {}0%: {force:?}", s + 1);
     }
 }
+
+/// The bundled epithelium (Fig 10a) starts as a flat layer: every one of its
+/// 20 cells on the basement membrane, no buckle, and the apical height the
+/// geometry gives (ring radius 7.5 um plus the membrane particle's 0.15 um
+/// above the centre, the centre 7.7 um above the BM: 15.35 um) within the
+/// growth of the first 200 steps (a few nm; the later phases take a step
+/// each). The full runs are the page's.
+#[test]
+fn the_epithelium_starts_flat_and_attached() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("epithelium");
+    let options = tessera_cli::RunOptions {
+        scene: example("epithelium_fig10a.json"),
+        out: out.clone(),
+        threads: 0,
+        seed: None,
+        sets: vec!["protocol[0].stop={\"steps\":200}".into(), "outputs.frames=null".into()],
+        resume: None,
+        progress: false,
+    };
+    // the later phases take one step each
+    let mut sets = options.sets.clone();
+    sets.extend((1..4).map(|i| format!("protocol[{i}].stop={{\"steps\":1}}")));
+    tessera_cli::run(&tessera_cli::RunOptions { sets, ..options }, &AtomicBool::new(false)).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let m = &summary["metrics"];
+    assert_eq!(m["cells"], 20.0);
+    assert_eq!((m["buckles"].as_f64(), m["detached_cells"].as_f64()), (Some(0.0), Some(0.0)), "{m}");
+    let height = m["max_height_um"].as_f64().unwrap();
+    assert!((height - 15.35).abs() < 0.05, "{height} um");
+}
