@@ -136,5 +136,5 @@ fn in_cutoff<L: PairLaw>(sim: &mut Sim<2, L>, w: Workload, boundary: &Boundary<2
     let x: Vec<Vector<2>> = particles.iter().map(|p| p.position).collect();
     let r: Vec<Real> = particles.iter().map(|p| p.radius).collect();
     let largest = 2.0 * workload::class_radius(workload::CLASSES - 1) + w.range();
-    VerletList::build_in(&x, largest, 0.0, boundary, |i, j| Some(r[i] + r[j] + w.range())).entries()
+    VerletList::count_in(&x, largest, 0.0, boundary, |i, j| Some(r[i] + r[j] + w.range()))
 }

@@ -192,6 +192,8 @@ pub(crate) fn build_list<L: PairLaw, const D: usize>(
 ) {
     let grid = CellGrid::build_in(&packed.position, list_cell_size(packed, model, settings), &packed.boundary);
     let (kind, radius, table) = (&packed.kind, &packed.radius, &model.table);
+    // the old list goes first: the peak memory of a rebuild is one list, not two
+    hood.list = VerletList::default();
     hood.list = VerletList::build_with_grid(&grid, &packed.position, settings.skin, |i, j| {
         table.pair_range(kind[i], kind[j]).map(|gap| radius[i] + radius[j] + gap)
     });

@@ -1,4 +1,9 @@
 //! A full Verlet neighbour list in compressed-row form, and its brute-force reference.
+//!
+//! The rows are kept in the blocks of [`CHUNK`] particles the parallel build
+//! makes them in, each block trimmed to its length: no block is copied into
+//! one array, so a rebuild holds the new list once (plus the old one until
+//! it is replaced), not twice.
 
 use rayon::prelude::*;
 use tessera_core::{Boundary, Real, Vector};
@@ -19,8 +24,10 @@ use crate::{CHUNK, CellGrid};
 /// ```
 #[derive(Clone, Debug, Default)]
 pub struct VerletList {
-    offsets: Vec<u32>,
-    indices: Vec<u32>,
+    /// Per block of `CHUNK` particles, their neighbours back to back.
+    blocks: Vec<Vec<u32>>,
+    /// Per particle, where its neighbours end in its block.
+    ends: Vec<u32>,
 }
 
 impl VerletList {
@@ -62,52 +69,67 @@ impl VerletList {
             .map(|chunk| {
                 let start = chunk * CHUNK;
                 let end = (start + CHUNK).min(positions.len());
-                let mut counts = Vec::with_capacity(end - start);
+                let mut ends = Vec::with_capacity(end - start);
                 let mut found = Vec::new();
                 for i in start..end {
                     let before = found.len();
-                    let xi = positions[i];
-                    grid.for_each_adjacent_cell(grid.cell_of(&xi), |cell| {
-                        for &j in grid.members(cell) {
-                            let j_index = j as usize;
-                            if j_index == i {
-                                continue;
-                            }
-                            if let Some(r) = range(i, j_index) {
-                                let reach = r + skin;
-                                if grid.separation(positions[j_index] - xi).norm_squared() < reach * reach {
-                                    found.push(j);
-                                }
-                            }
-                        }
-                    });
+                    for_each_neighbour(grid, positions, skin, &range, i, |j| found.push(j));
                     found[before..].sort_unstable();
-                    counts.push((found.len() - before) as u32);
+                    ends.push(found.len() as u32);
                 }
-                (counts, found)
+                found.shrink_to_fit();
+                (ends, found)
             })
             .collect();
-        let mut offsets = Vec::with_capacity(positions.len() + 1);
-        offsets.push(0u32);
-        let mut indices = Vec::with_capacity(chunks.iter().map(|c| c.1.len()).sum());
-        for (counts, found) in chunks {
-            for c in counts {
-                offsets.push(offsets.last().copied().unwrap_or(0) + c);
-            }
-            indices.extend_from_slice(&found);
+        let mut ends = Vec::with_capacity(positions.len());
+        let mut blocks = Vec::with_capacity(chunks.len());
+        for (block_ends, found) in chunks {
+            ends.extend_from_slice(&block_ends);
+            blocks.push(found);
         }
-        Self { offsets, indices }
+        Self { blocks, ends }
+    }
+
+    /// The number of directed (i, j) entries [`Self::build_in`] would list,
+    /// counted without storing them.
+    ///
+    /// ```
+    /// use tessera_core::{Boundary, Vector};
+    /// use tessera_spatial::VerletList;
+    /// let x: Vec<Vector<2>> = vec![[0.0, 0.0].into(), [1.0, 0.0].into(), [5.0, 0.0].into()];
+    /// assert_eq!(VerletList::count_in(&x, 1.5, 0.1, &Boundary::Open, |_, _| Some(1.5)), 2);
+    /// ```
+    pub fn count_in<const D: usize, F>(
+        positions: &[Vector<D>],
+        max_range: Real,
+        skin: Real,
+        boundary: &Boundary<D>,
+        range: F,
+    ) -> usize
+    where
+        F: Fn(usize, usize) -> Option<Real> + Sync,
+    {
+        let grid = CellGrid::build_in(positions, max_range + skin, boundary);
+        (0..positions.len())
+            .into_par_iter()
+            .map(|i| {
+                let mut n = 0;
+                for_each_neighbour(&grid, positions, skin, &range, i, |_| n += 1);
+                n
+            })
+            .sum()
     }
 
     /// The neighbours of particle `i`, ascending.
     #[inline]
     pub fn neighbours(&self, i: usize) -> &[u32] {
-        &self.indices[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+        let start = if i.is_multiple_of(CHUNK) { 0 } else { self.ends[i - 1] as usize };
+        &self.blocks[i / CHUNK][start..self.ends[i] as usize]
     }
 
     /// Number of particles the list was built for.
     pub fn len(&self) -> usize {
-        self.offsets.len().saturating_sub(1)
+        self.ends.len()
     }
 
     /// Whether the list holds no particle.
@@ -117,8 +139,38 @@ impl VerletList {
 
     /// Total number of directed (i, j) entries.
     pub fn entries(&self) -> usize {
-        self.indices.len()
+        self.blocks.iter().map(Vec::len).sum()
     }
+}
+
+/// Calls `found(j)` for every `j` within `range(i, j) + skin` of particle `i`,
+/// in the grid's cell order.
+#[inline]
+fn for_each_neighbour<const D: usize, F>(
+    grid: &CellGrid<D>,
+    positions: &[Vector<D>],
+    skin: Real,
+    range: &F,
+    i: usize,
+    mut found: impl FnMut(u32),
+) where
+    F: Fn(usize, usize) -> Option<Real>,
+{
+    let xi = positions[i];
+    grid.for_each_adjacent_cell(grid.cell_of(&xi), |cell| {
+        for &j in grid.members(cell) {
+            let j_index = j as usize;
+            if j_index == i {
+                continue;
+            }
+            if let Some(r) = range(i, j_index) {
+                let reach = r + skin;
+                if grid.separation(positions[j_index] - xi).norm_squared() < reach * reach {
+                    found(j);
+                }
+            }
+        }
+    });
 }
 
 /// The O(N^2) reference: for each `i`, every `j` with `|x_i - x_j| < range(i, j) + skin`
