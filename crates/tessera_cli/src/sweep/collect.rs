@@ -206,7 +206,7 @@ fn write_sheet(dir: &Path, plan: &Plan, results: &[RunResult], picture: &str, fi
             SheetTile { png, label }
         })
         .collect();
-    let png = contact_sheet(&tiles, plan.columns.max(1), TILE_WIDTH).map_err(|e| CliError::Other(e))?;
+    let png = contact_sheet(&tiles, plan.columns.max(1), TILE_WIDTH).map_err(CliError::Other)?;
     let path = dir.join(file);
     write_atomic(&path, &png).map_err(|e| io(&path, e))
 }
