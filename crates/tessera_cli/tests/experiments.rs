@@ -9,6 +9,7 @@
 //! the run costs a tenth. The magnitude window is checked on the page, at the
 //! paper's rate.
 
+#[allow(dead_code)] // the small scene serves the other command tests
 mod common;
 
 use std::{path::Path, sync::atomic::AtomicBool};
