@@ -53,6 +53,7 @@ fn report<const D: usize>(scene: &Scene) -> Result<String, CliError> {
     let dt = sim.dt();
     let _ = writeln!(out, "critical dt: {:.4e} s (set by {})", sim.critical_step().dt, sim.critical_step_source());
     let _ = writeln!(out, "chosen dt:   {dt:.4e} s");
+    let _ = writeln!(out, "{}", accuracy_line(scene.numerics.mass_scale, scene.numerics.time_step.safety));
     let steps = expected_steps(&plan, sim.walls(), dt);
     let mut total = 0u64;
     for (p, n) in plan.phases.iter().zip(&steps) {
@@ -68,4 +69,39 @@ fn report<const D: usize>(scene: &Scene) -> Result<String, CliError> {
     let bytes = plan.particle_count * (16 * D * 8 + 64) + entries * 4 + plan.particle_count * 160;
     let _ = writeln!(out, "memory estimate: {:.1} MiB", bytes as f64 / (1024.0 * 1024.0));
     Ok(out)
+}
+
+/// What the scene's mass scale and safety factor are measured to cost and
+/// save (docs/accuracy.md: the nucleus compressed to 30%, each setting against
+/// the most converged run, masses x 0.1 at safety 0.25).
+fn accuracy_line(mass_scale: f64, safety: f64) -> String {
+    let measured = [
+        (
+            0.1,
+            "reference",
+            "plate force within about 0.3% of the converged value (estimated), 10x the steps of balanced",
+        ),
+        (1.0, "balanced", "plate force within 0.7-2.7% of the reference at 10-30% strain, 1/10 of its steps"),
+        (10.0, "fast", "plate force within 8-31% of the reference at 10-30% strain, 1/100 of its steps"),
+    ];
+    let setting = format!("accuracy: masses x{mass_scale}, time-step safety {safety}");
+    match measured.iter().find(|(scale, _, _)| (mass_scale / scale - 1.0).abs() < 1e-9) {
+        Some((_, name, cost)) => {
+            let preset = if (safety - 0.9).abs() < 1e-12 { format!(" (the `{name}` preset)") } else { String::new() };
+            format!("{setting}{preset}; measured on the nucleus (docs/accuracy.md): {cost}")
+        }
+        None => format!("{setting}; this mass scale is not measured (docs/accuracy.md measures x0.1, x1 and x10)"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::accuracy_line;
+
+    #[test]
+    fn the_presets_report_their_measured_cost() {
+        assert!(accuracy_line(10.0, 0.9).contains("(the `fast` preset)"));
+        assert!(accuracy_line(1.0, 0.5).contains("0.7-2.7%") && !accuracy_line(1.0, 0.5).contains("preset"));
+        assert!(accuracy_line(3.0, 0.5).contains("not measured"));
+    }
 }

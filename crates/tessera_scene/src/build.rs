@@ -23,12 +23,17 @@ const RANDOM_BOX: u64 = 0x7261_6e64_626f_7801;
 /// Most particles a scene may create (about 10 GB of state at 1e8).
 pub const MAX_PARTICLES: u64 = 50_000_000;
 
-/// The scene with its geometry converted to metres (`length_unit` becomes `m`)
-/// and `seed` replaced when one is given: the form written to
+/// The scene with its geometry converted to metres (`length_unit` becomes `m`),
+/// `seed` replaced when one is given and an `accuracy` preset replaced by what
+/// it sets: the form written to
 /// `scene.resolved.json`, which reproduces the run on its own.
 pub fn resolve(mut scene: Scene, seed: Option<u64>) -> Scene {
     if let Some(seed) = seed {
         scene.seed = seed;
+    }
+    if let Some(preset) = scene.accuracy.take() {
+        scene.numerics.mass_scale = preset.mass_scale();
+        scene.numerics.time_step.safety = preset.safety();
     }
     let s = scene.length_unit.metres();
     scene.length_unit = LengthUnit::Metre;
@@ -312,6 +317,16 @@ pub fn kinds(scene: &Scene) -> Result<KindRegistry, SceneError> {
                 kinds.register(k).map_err(|e| err(path.clone(), e.value, e.rule))?;
             }
         }
+    }
+    let scale = scene.numerics.mass_scale;
+    if !(scale > 0.0 && scale.is_finite()) {
+        return Err(err("numerics.mass_scale", scale, "must be positive and finite"));
+    }
+    let ids: Vec<KindId> = kinds.iter().map(|(id, _)| id).collect();
+    for id in ids {
+        let mut k = kinds.get(id).clone();
+        k.mass *= scale;
+        kinds.update(id, k).map_err(|e| err("numerics.mass_scale", scale, e.rule))?;
     }
     for (_, k) in kinds.iter() {
         k.validate(&format!("kinds.{}", k.name))?;
@@ -1037,6 +1052,22 @@ mod tests {
           "protocol": [{"name": "grow", "stop": {"steps": 1}}]
         }"#;
         resolve(crate::load_scene(text, &[]).unwrap(), Some(seed))
+    }
+
+    #[test]
+    fn an_accuracy_preset_resolves_into_the_mass_scale_and_safety_it_sets() {
+        let text = r#"{"version": 1, "dimension": 2, "accuracy": "fast",
+                       "protocol": [{"name": "a", "stop": {"steps": 1}}]}"#;
+        let scene = resolve(crate::load_scene(text, &[]).unwrap(), None);
+        assert_eq!((scene.accuracy, scene.numerics.mass_scale, scene.numerics.time_step.safety), (None, 10.0, 0.9));
+        let (plain, fast) = (KindRegistry::paper(), kinds(&scene).unwrap());
+        for (id, k) in fast.iter() {
+            assert_eq!(k.mass, 10.0 * plain.get(id).mass, "{}", k.name);
+        }
+        // the resolved form resolves to itself: the preset is not applied twice
+        assert_eq!(resolve(scene.clone(), None), scene);
+        let bad = crate::load_scene(text, &["numerics.mass_scale=-1".into(), "accuracy=null".into()]).unwrap();
+        assert_eq!(kinds(&resolve(bad, None)).unwrap_err().path, "numerics.mass_scale");
     }
 
     #[test]

@@ -60,6 +60,11 @@ pub struct Scene {
     /// Integrator, time step, neighbour skin and guard.
     #[serde(default)]
     pub numerics: Numerics,
+    /// A named speed-accuracy setting: `fast`, `balanced` or `reference`
+    /// (docs/accuracy.md); it sets `numerics.mass_scale` and
+    /// `numerics.time_step.safety`, replacing what the scene gives for them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accuracy: Option<AccuracyPreset>,
     /// Rules the particles follow, by name, with their parameters.
     #[serde(default)]
     pub rules: Vec<RuleEntry>,
@@ -525,6 +530,50 @@ pub struct Numerics {
     /// before the run halts as unstable.
     #[serde(default = "default_step_fraction")]
     pub max_step_fraction: f64,
+    /// Multiplies every kind's mass (the paper states none: it is a numerical
+    /// parameter). Heavier particles take longer steps, at the price of
+    /// inertia in a quasi-static load (docs/accuracy.md).
+    #[serde(default = "unit_scale", skip_serializing_if = "is_unit_scale")]
+    pub mass_scale: f64,
+}
+
+fn unit_scale() -> f64 {
+    1.0
+}
+
+fn is_unit_scale(x: &f64) -> bool {
+    *x == 1.0
+}
+
+/// A named speed-accuracy setting (docs/accuracy.md). The scene's resolved
+/// form replaces it by what it sets: `numerics.mass_scale` and
+/// `numerics.time_step.safety`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum AccuracyPreset {
+    /// Masses x 10, safety 0.9.
+    Fast,
+    /// The default masses, safety 0.9.
+    Balanced,
+    /// Masses x 0.1, safety 0.9.
+    Reference,
+}
+
+impl AccuracyPreset {
+    /// The mass scale it sets.
+    pub fn mass_scale(self) -> f64 {
+        match self {
+            Self::Fast => 10.0,
+            Self::Balanced => 1.0,
+            Self::Reference => 0.1,
+        }
+    }
+
+    /// The time-step safety factor it sets: the critical step bounds
+    /// stability, and 0.9 of it costs no measured accuracy.
+    pub fn safety(self) -> f64 {
+        0.9
+    }
 }
 
 fn default_step_fraction() -> f64 {
@@ -538,6 +587,7 @@ impl Default for Numerics {
             time_step: TimeStepEntry::default(),
             skin: None,
             max_step_fraction: default_step_fraction(),
+            mass_scale: 1.0,
         }
     }
 }
