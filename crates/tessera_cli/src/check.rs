@@ -72,8 +72,8 @@ fn report<const D: usize>(scene: &Scene) -> Result<String, CliError> {
 }
 
 /// What the scene's mass scale and safety factor are measured to cost and
-/// save (docs/accuracy.md: the nucleus compressed to 30%, each setting against
-/// the most converged run, masses x 0.1 at safety 0.25).
+/// save (docs/accuracy.md: the nucleus and the round cell compressed to 30%,
+/// each setting against the most converged run).
 fn accuracy_line(mass_scale: f64, safety: f64) -> String {
     let measured = [
         (
@@ -81,14 +81,14 @@ fn accuracy_line(mass_scale: f64, safety: f64) -> String {
             "reference",
             "plate force within about 0.3% of the converged value (estimated), 10x the steps of balanced",
         ),
-        (1.0, "balanced", "plate force within 0.7-2.7% of the reference at 10-30% strain, 1/10 of its steps"),
-        (10.0, "fast", "plate force within 8-31% of the reference at 10-30% strain, 1/100 of its steps"),
+        (1.0, "balanced", "plate force within 0.1-2.7% of the reference at 10-30% strain, 1/10 of its steps"),
+        (10.0, "fast", "plate force within 0.4-31% of the reference at 10-30% strain, 1/100 of its steps"),
     ];
     let setting = format!("accuracy: masses x{mass_scale}, time-step safety {safety}");
     match measured.iter().find(|(scale, _, _)| (mass_scale / scale - 1.0).abs() < 1e-9) {
         Some((_, name, cost)) => {
             let preset = if (safety - 0.9).abs() < 1e-12 { format!(" (the `{name}` preset)") } else { String::new() };
-            format!("{setting}{preset}; measured on the nucleus (docs/accuracy.md): {cost}")
+            format!("{setting}{preset}; measured on the nucleus and the round cell (docs/accuracy.md): {cost}")
         }
         None => format!("{setting}; this mass scale is not measured (docs/accuracy.md measures x0.1, x1 and x10)"),
     }
@@ -96,12 +96,25 @@ fn accuracy_line(mass_scale: f64, safety: f64) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::accuracy_line;
+    use super::{accuracy_line, check};
+
+    #[test]
+    fn a_compression_split_into_phases_expects_each_phase_its_share() {
+        // the nucleus: 0.63 um per 10% of the 6.3 um gap at 0.25 um/s, dt 1.6667e-5 s
+        let scene =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/nucleus_compression_fig5.json");
+        let report = check(&scene, &[], None).unwrap();
+        for phase in ["strain_10", "strain_20", "strain_30"] {
+            let line = report.lines().find(|l| l.contains(&format!("`{phase}`"))).unwrap();
+            let steps: f64 = line.split_whitespace().nth(3).unwrap().parse().unwrap();
+            assert!((steps / 151_200.0 - 1.0).abs() < 1e-3, "{line}");
+        }
+    }
 
     #[test]
     fn the_presets_report_their_measured_cost() {
         assert!(accuracy_line(10.0, 0.9).contains("(the `fast` preset)"));
-        assert!(accuracy_line(1.0, 0.5).contains("0.7-2.7%") && !accuracy_line(1.0, 0.5).contains("preset"));
+        assert!(accuracy_line(1.0, 0.5).contains("0.1-2.7%") && !accuracy_line(1.0, 0.5).contains("preset"));
         assert!(accuracy_line(3.0, 0.5).contains("not measured"));
     }
 }

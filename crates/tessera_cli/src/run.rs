@@ -428,9 +428,12 @@ fn write_picture<const D: usize>(sim: &mut Sim<D, PaperLaw>, plan: &Plan<D>, pat
     write_atomic(path, &png).map_err(|e| io(path, e))
 }
 
-/// Expected steps of each phase at time step `dt`.
+/// Expected steps of each phase at time step `dt`. A compression stop counts
+/// the wall's travel since t = 0, so a phase that continues a compression
+/// begun in an earlier one takes only the remaining travel.
 pub fn expected_steps<const D: usize>(plan: &Plan<D>, walls: &[tessera_mechanics::Wall<D>], dt: Real) -> Vec<u64> {
     let mut velocity: Vec<Vector<D>> = walls.iter().map(|w| w.velocity).collect();
+    let mut travel: Vec<Real> = vec![0.0; walls.len()];
     plan.phases
         .iter()
         .map(|p| {
@@ -447,7 +450,13 @@ pub fn expected_steps<const D: usize>(plan: &Plan<D>, walls: &[tessera_mechanics
             if let Some(c) = &p.stop.compression {
                 let speed = velocity[c.wall].dot(&walls[c.wall].normal);
                 if speed > 0.0 {
-                    n = n.min((c.strain * c.reference_length / speed / dt).ceil() as u64);
+                    let remaining = (c.strain * c.reference_length - travel[c.wall]).max(0.0);
+                    n = n.min((remaining / speed / dt).ceil() as u64);
+                }
+            }
+            if n != u64::MAX {
+                for (t, (v, w)) in travel.iter_mut().zip(velocity.iter().zip(walls)) {
+                    *t += v.dot(&w.normal) * n as Real * dt;
                 }
             }
             n
