@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The speed-accuracy table of a sweep over numerical knobs.
 
-    python3 examples/accuracy_table.py SWEEP_DIR [REFERENCE_RUN]
+    python3 examples/accuracy_table.py SWEEP_DIR [REFERENCE_RUN] [--plot FILE.svg]
 
 Reads SWEEP_DIR/sweep.csv (from `tessera sweep`) and each run's last frame
 (with VTK's reader: `pip install vtk`). The reference is REFERENCE_RUN, or by
@@ -9,6 +9,8 @@ default the run that took the most steps. Prints one Markdown row per run:
 its knobs, steps, wall time, speed-up over the reference, the relative error of
 eq 13's plate force at the end of each `strain_*` phase, and the RMS distance
 of the final particle positions from the reference's, by particle id.
+With --plot, also draws the largest plate-force error of each run against its
+speed-up (log-log, the Pareto front joined), with matplotlib.
 """
 import csv
 import json
@@ -32,11 +34,42 @@ def last_frame(run_dir):
     return dict(zip(ids.tolist(), points))
 
 
+def pareto_plot(path, points):
+    """points: (label, speed-up, largest error) of every run but the reference."""
+    import matplotlib
+
+    matplotlib.use("svg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    ax.scatter([p[1] for p in points], [100 * p[2] for p in points], color="tab:blue")
+    # the front: no other run is both faster and more accurate; its runs are labelled
+    front = [p for p in points if not any(q[1] >= p[1] and q[2] < p[2] for q in points if q is not p)]
+    front.sort(key=lambda p: p[1])
+    ax.plot([f[1] for f in front], [100 * f[2] for f in front], color="tab:orange", label="Pareto front")
+    for label, speed, error in front:
+        ax.annotate(label, (speed, 100 * error), fontsize=7, xytext=(4, -10), textcoords="offset points")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("speed-up over the reference (wall time)")
+    ax.set_ylabel("largest plate-force error (%)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+
+
 def main():
-    sweep = Path(sys.argv[1])
+    args = [a for a in sys.argv[1:]]
+    plot = None
+    if "--plot" in args:
+        i = args.index("--plot")
+        plot = args[i + 1]
+        del args[i : i + 2]
+    sweep = Path(args[0])
     rows = list(csv.DictReader(open(sweep / "sweep.csv")))
     done = [r for r in rows if r["status"] == "done"]
-    reference = next((r for r in done if r["run"] == sys.argv[2]), None) if len(sys.argv) > 2 else None
+    reference = next((r for r in done if r["run"] == args[1]), None) if len(args) > 1 else None
     reference = reference or max(done, key=lambda r: int(r["steps"]))
     strains = sorted({k.split(".")[0] for k in rows[0] if k.startswith("strain_") and k.endswith("force_eq13_N")})
     knobs = [axis["label"] for axis in json.load(open(sweep / "plan.json"))["axes"]]
@@ -45,6 +78,7 @@ def main():
     header = knobs + ["steps", "wall time (s)", "speed-up"] + [f"error at {s.split('_')[1]}%" for s in strains] + ["RMS position error (nm)"]
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
+    points = []
     for r in rows:
         if r["status"] != "done":
             print("| " + " | ".join([r[k] for k in knobs] + [r["status"]] + [""] * (len(header) - len(knobs) - 1)) + " |")
@@ -57,6 +91,11 @@ def main():
         cells = [r[k] for k in knobs] + [r["steps"] + mark, f"{float(r['wall_time_s']):.1f}", f"{speed:.1f}x"]
         cells += [f"{100 * e:.2f}%" for e in errors] + [f"{rms * 1e9:.1f}"]
         print("| " + " | ".join(cells) + " |")
+        if r is not reference:
+            label = ", ".join(r[k].strip("[]").split(",")[0] for k in knobs)
+            points.append((label, speed, max(errors)))
+    if plot:
+        pareto_plot(plot, points)
 
 
 if __name__ == "__main__":
