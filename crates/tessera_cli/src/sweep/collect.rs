@@ -17,8 +17,13 @@ use crate::error::{CliError, io};
 /// before it could write `summary.json`.
 pub const ERROR_FILE: &str = "error.txt";
 
-/// Width of one contact-sheet tile, pixels.
+/// Width of one contact-sheet tile, pixels, for grids of up to
+/// `SHEET_WIDTH / TILE_WIDTH` columns; wider grids get narrower tiles.
 const TILE_WIDTH: u32 = 320;
+/// Widest contact sheet, pixels.
+const SHEET_WIDTH: u32 = 16_000;
+/// Narrowest tile, pixels (the labels are 16 px per character).
+const MIN_TILE_WIDTH: u32 = 64;
 
 /// What one run left behind.
 #[derive(Clone, Debug)]
@@ -206,7 +211,15 @@ fn write_sheet(dir: &Path, plan: &Plan, results: &[RunResult], picture: &str, fi
             SheetTile { png, label }
         })
         .collect();
-    let png = contact_sheet(&tiles, plan.columns.max(1), TILE_WIDTH).map_err(CliError::Other)?;
+    let columns = plan.columns.max(1);
+    let width = (SHEET_WIDTH / columns as u32).clamp(MIN_TILE_WIDTH, TILE_WIDTH);
     let path = dir.join(file);
-    write_atomic(&path, &png).map_err(|e| io(&path, e))
+    match contact_sheet(&tiles, columns, width) {
+        Ok(png) => write_atomic(&path, &png).map_err(|e| io(&path, e)),
+        // a grid too large to picture still has its table
+        Err(e) => {
+            eprintln!("warning: {} not written: {e}", path.display());
+            Ok(())
+        }
+    }
 }
