@@ -13,6 +13,8 @@
 //!   threshold, counted robustly: noise inside a lifted run does not split it.
 //! - Detached cells: cells with no basement-membrane contact.
 
+use std::collections::BTreeMap;
+
 use tessera_core::{KindId, Real, Vector};
 
 use crate::{CellMeasure, ParticleView};
@@ -89,21 +91,25 @@ pub fn layer_shape<const D: usize>(
         return None;
     }
     let tangent = along_layer(&normal);
+    // one pass: each cell's highest membrane particle and highest particle of any kind
+    let mut tops: BTreeMap<u64, (Real, Real)> = BTreeMap::new();
+    for i in 0..view.position.len() {
+        let Some(id) = view.cell[i] else { continue };
+        let top = (view.position[i] - point).dot(&normal) + view.radius[i];
+        let entry = tops.entry(id).or_insert((Real::NEG_INFINITY, Real::NEG_INFINITY));
+        if Some(view.kind[i]) == membrane {
+            entry.0 = entry.0.max(top);
+        }
+        entry.1 = entry.1.max(top);
+    }
     let apical_of = |id: u64| {
-        let has_membrane = membrane.is_some_and(|m| cells.iter().any(|c| c.cell == id && c.count.contains_key(&m)));
-        (0..view.position.len())
-            .filter(|&i| view.cell[i] == Some(id) && (!has_membrane || Some(view.kind[i]) == membrane))
-            .map(|i| (view.position[i] - point).dot(&normal) + view.radius[i])
-            .fold(Real::NEG_INFINITY, Real::max)
+        let (of_membrane, of_any) = tops.get(&id).copied().unwrap_or((Real::NEG_INFINITY, Real::NEG_INFINITY));
+        if of_membrane.is_finite() { of_membrane } else { of_any }
     };
     let mut apical: Vec<(u64, Real, Real)> =
         cells.iter().map(|c| (c.cell, (c.centroid - point).dot(&tangent), apical_of(c.cell))).collect();
     apical.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-    let attached: Vec<Real> = cells
-        .iter()
-        .filter(|c| c.basement_contact > 0.0)
-        .filter_map(|c| apical.iter().find(|a| a.0 == c.cell).map(|a| a.2))
-        .collect();
+    let attached: Vec<Real> = cells.iter().filter(|c| c.basement_contact > 0.0).map(|c| apical_of(c.cell)).collect();
     let mut reference = if attached.is_empty() { apical.iter().map(|a| a.2).collect() } else { attached };
     reference.sort_by(Real::total_cmp);
     let baseline = median(&reference);

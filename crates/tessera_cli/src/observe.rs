@@ -122,22 +122,32 @@ impl<const D: usize> Columns<D> {
 /// Every cell's measurements in a frame; basement membranes are the walls and
 /// particles of kind `BM`.
 pub fn cells<const D: usize, L: PairLaw>(sim: &Sim<D, L>, frame: &Frame) -> Vec<tessera_cells::CellMeasure<D>> {
+    measure_cells(sim, frame, &Columns::<D>::of(frame))
+}
+
+/// [`cells`], and the epithelial layer's shape on the first wall of kind `BM`
+/// when the scene has one and cells (`tessera_cells::layer_shape`).
+pub fn cells_and_layer<const D: usize, L: PairLaw>(
+    sim: &Sim<D, L>,
+    frame: &Frame,
+) -> (Vec<tessera_cells::CellMeasure<D>>, Option<tessera_cells::LayerShape>) {
     let columns = Columns::<D>::of(frame);
+    let cells = measure_cells(sim, frame, &columns);
+    let time = sim.clock().time;
+    let layer = sim.kinds().id("BM").and_then(|bm| {
+        let wall = sim.walls().iter().find(|w| w.kind == bm)?;
+        let plane = (wall.position_at(time), wall.normal);
+        tessera_cells::layer_shape(&columns.view(frame), &cells, sim.kinds().id("M"), plane)
+    });
+    (cells, layer)
+}
+
+fn measure_cells<const D: usize, L: PairLaw>(
+    sim: &Sim<D, L>,
+    frame: &Frame,
+    columns: &Columns<D>,
+) -> Vec<tessera_cells::CellMeasure<D>> {
     let time = sim.clock().time;
     let walls = sim.walls().iter().map(|w| (w.kind, w.position_at(time), w.normal));
     tessera_cells::measure_paper(&columns.view(frame), sim.kinds(), walls)
-}
-
-/// The epithelial layer's shape on the first wall of kind `BM`, when the scene
-/// has one and cells (`tessera_cells::layer_shape`).
-pub fn layer<const D: usize, L: PairLaw>(
-    sim: &Sim<D, L>,
-    frame: &Frame,
-    cells: &[tessera_cells::CellMeasure<D>],
-) -> Option<tessera_cells::LayerShape> {
-    let bm = sim.kinds().id("BM")?;
-    let time = sim.clock().time;
-    let wall = sim.walls().iter().find(|w| w.kind == bm)?;
-    let columns = Columns::<D>::of(frame);
-    tessera_cells::layer_shape(&columns.view(frame), cells, sim.kinds().id("M"), (wall.position_at(time), wall.normal))
 }

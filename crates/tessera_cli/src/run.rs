@@ -270,11 +270,10 @@ fn measure<const D: usize>(sim: &mut Sim<D, PaperLaw>, walls: &[WallInfo<D>], ph
     row.extend(metrics.iter().map(|(_, v)| num(*v)));
     row.push(sim.neighbour_entries().to_string());
     row.push(sim.neighbour_rebuilds().to_string());
-    let cells = observe::cells(sim, &frame);
+    let (cells, layer) = observe::cells_and_layer(sim, &frame);
     let seepage: usize = cells.iter().map(|c| c.seepage).sum();
     let aspect = cells.iter().map(|c| c.aspect_ratio).fold(0.0, Real::max);
     let aspect_mean = cells.iter().map(|c| c.aspect_ratio).sum::<Real>() / cells.len().max(1) as Real;
-    let layer = observe::layer(sim, &frame, &cells);
     row.extend([cells.len().to_string(), seepage.to_string(), num(aspect)]);
     row.push(if cells.is_empty() { String::new() } else { num(aspect_mean) });
     match &layer {
