@@ -1,14 +1,18 @@
-//! The force kernel: each particle gathers its own pair forces (eqs 1 and 9) and,
-//! when drag is on, the neighbour count and velocity sum of eqs 8 and 11.
+//! The force kernel: pair forces (eqs 1 and 9) and, when drag is on, the
+//! neighbour count and velocity sum of eqs 8 and 11, each pair visited once.
+//!
+//! Every pair is visited once, from the particle it is forward for (see
+//! [`VerletList::forward`]), and adds to both particles, with one law
+//! evaluation where the two directions share their coefficients. The pass
+//! runs through [`for_each_pair`], so each sum receives its terms in an order
+//! fixed by the list alone: results are bit-identical on any thread count.
 //!
 //! One loop is compiled per law and per combination of the `DRAG` and `CONTACT`
 //! switches, so a scene without drag or without contact-force output pays nothing
-//! for them. Particles are processed in fixed-size chunks and each sums its
-//! neighbours in list order: results are bit-identical on any thread count.
+//! for them.
 
-use rayon::prelude::*;
 use tessera_core::{Boundary, Real, Vector, boundary::near_image};
-use tessera_spatial::{CHUNK, VerletList};
+use tessera_spatial::{VerletList, Window, for_each_pair};
 
 use crate::{InteractionTable, PairLaw, Relation, law::equivalent_radius};
 
@@ -93,7 +97,7 @@ pub struct ForceModel<'a, L: PairLaw> {
     pub contact: bool,
 }
 
-/// Gathers pair forces for every particle into `out` (cleared first).
+/// Sums the pair forces on every particle into `out` (cleared first).
 pub fn pair_forces<L: PairLaw, const D: usize>(
     model: &ForceModel<L>,
     p: &PackedParticles<D>,
@@ -123,68 +127,99 @@ fn gather<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool, con
     list: &VerletList,
     out: &mut [PairSum<D>],
 ) {
-    out.par_chunks_mut(CHUNK).enumerate().for_each(|(chunk, sums)| {
-        let base = chunk * CHUNK;
-        for (k, sum) in sums.iter_mut().enumerate() {
-            let i = base + k;
-            *sum = particle_sum::<L, D, DRAG, CONTACT, PERIODIC>(law, table, p, list, i);
-        }
-    });
+    for_each_pair(list, out, |i, window| forward_pass::<L, D, DRAG, CONTACT, PERIODIC>(law, table, p, list, i, window));
 }
 
+/// Adds the forces of every forward pair of particle `i` to both particles
+/// (eqs 1 and 9, equal and opposite where the two directions share their
+/// coefficients), and the drag neighbourhood of eqs 8 and 11 to each side
+/// whose influence range the pair is within.
 #[inline]
-fn particle_sum<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool, const PERIODIC: bool>(
+fn forward_pass<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool, const PERIODIC: bool>(
     law: &L,
     table: &InteractionTable<L>,
     p: &PackedParticles<D>,
     list: &VerletList,
     i: usize,
-) -> PairSum<D> {
+    window: &mut Window<PairSum<D>>,
+) {
     let xi = p.position[i];
     let ri = p.radius[i];
     let ki = p.kind[i];
     let ci = p.cell[i];
-    let mut sum = PairSum::<D>::default();
+    let mut mine = PairSum::<D>::default();
     let lengths = match p.boundary {
         Boundary::Periodic { lengths, .. } => lengths,
         Boundary::Open => Vector::<D>::zeros(),
     };
-    for &j in list.neighbours(i) {
+    for &j in list.forward(i) {
         let j = j as usize;
-        let Some(c) = table.get_packed(ki, p.kind[j], Relation::of(ci, p.cell[j])) else {
+        let Some((c_ij, c_ji, mirrored)) = table.pair_packed(ki, p.kind[j], Relation::of(ci, p.cell[j])) else {
             continue;
         };
         let rj = p.radius[j];
         let d = if PERIODIC { near_image(p.position[j] - xi, &lengths) } else { p.position[j] - xi };
-        let reach = ri + rj + law.range(c);
+        let contact = ri + rj;
+        let reach_ij = contact + law.range(c_ij);
+        let reach_ji = if mirrored { reach_ij } else { contact + law.range(c_ji) };
         let r2 = d.norm_squared();
-        if r2 > reach * reach {
+        let (to_i, to_j) = (r2 <= reach_ij * reach_ij, r2 <= reach_ji * reach_ji);
+        if !(to_i || to_j) {
             continue;
         }
-        let alpha;
-        let f;
-        if r2 > 0.0 {
+        // the unit vector n_IJ of eq 3 as d * scale: one division per pair
+        let (alpha, axis, scale) = if r2 > 0.0 {
             let r = r2.sqrt();
-            alpha = ri + rj - r;
-            let r_star = if alpha >= 0.0 || law.radius_beyond_contact(c) { equivalent_radius(ri, rj) } else { 0.0 };
-            f = law.force(c, alpha, r_star);
-            // n f = d (f / r): one division per pair
-            sum.force += d * (f / r);
+            (contact - r, d, 1.0 / r)
         } else {
-            let (n, _) = direction(d, p.id[i], p.id[j]);
-            alpha = ri + rj;
-            f = law.force(c, alpha, equivalent_radius(ri, rj));
-            sum.force += n * f;
+            (contact, direction(d, p.id[i], p.id[j]).0, 1.0)
+        };
+        let force = |c: &L::Coefficients| {
+            let r_star = if alpha >= 0.0 || law.radius_beyond_contact(c) { equivalent_radius(ri, rj) } else { 0.0 };
+            law.force(c, alpha, r_star)
+        };
+        if mirrored {
+            // one evaluation, equal and opposite (to_i == to_j here)
+            let f = force(c_ij);
+            let push = axis * (f * scale);
+            add_side::<D, DRAG, CONTACT>(&mut mine, push, f, alpha, &p.velocity[j]);
+            add_side::<D, DRAG, CONTACT>(window.at(j), -push, f, alpha, &p.velocity[i]);
+            continue;
         }
-        if CONTACT && alpha >= 0.0 {
-            sum.contact += f.abs();
+        if to_i {
+            let f = force(c_ij);
+            add_side::<D, DRAG, CONTACT>(&mut mine, axis * (f * scale), f, alpha, &p.velocity[j]);
         }
-        if DRAG {
-            sum.velocity_sum += p.velocity[j];
-            sum.neighbours += 1;
+        if to_j {
+            let f = force(c_ji);
+            add_side::<D, DRAG, CONTACT>(window.at(j), -(axis * (f * scale)), f, alpha, &p.velocity[i]);
         }
     }
-    sum
+    let sum = window.at(i);
+    sum.force += mine.force;
+    sum.velocity_sum += mine.velocity_sum;
+    sum.neighbours += mine.neighbours;
+    sum.contact += mine.contact;
+}
+
+/// Adds one pair's force `push` (of magnitude `f` along the line of centres)
+/// to a particle's sum, with the partner's velocity for the drag.
+#[inline]
+fn add_side<const D: usize, const DRAG: bool, const CONTACT: bool>(
+    sum: &mut PairSum<D>,
+    push: Vector<D>,
+    f: Real,
+    alpha: Real,
+    partner_velocity: &Vector<D>,
+) {
+    sum.force += push;
+    if CONTACT && alpha >= 0.0 {
+        sum.contact += f.abs();
+    }
+    if DRAG {
+        sum.velocity_sum += partner_velocity;
+        sum.neighbours += 1;
+    }
 }
 
 /// The relative drag of eq 11, `D_I = -beta_I (v_I - mean of v_J)`, from a gathered

@@ -14,7 +14,7 @@ use tessera_core::{KindParams, ParameterError, Real};
 /// precomputed per pair of kinds.
 pub trait PairLaw: Clone + fmt::Debug + Send + Sync + 'static {
     /// Precomputed coefficients for the force on a particle of one kind from another.
-    type Coefficients: Copy + fmt::Debug + Send + Sync + 'static;
+    type Coefficients: Copy + fmt::Debug + PartialEq + Send + Sync + 'static;
     /// Per-pair replacements of coefficients, as a scene writes them.
     type Override: Clone + fmt::Debug + Default + Serialize + DeserializeOwned + Send + Sync + 'static;
 

@@ -134,6 +134,9 @@ impl InteractionSpec<crate::PaperOverride> {
 pub struct InteractionTable<L: PairLaw> {
     kinds: usize,
     entries: Vec<Option<L::Coefficients>>,
+    /// Per entry, whether the reverse direction has equal coefficients (the
+    /// force pass then evaluates the law once for both particles).
+    mirrored: Vec<bool>,
     /// Largest range (over relations and directions) per unordered kind pair.
     pair_range: Vec<Option<Real>>,
     max_range: Real,
@@ -201,7 +204,14 @@ impl<L: PairLaw> InteractionTable<L> {
                 pair_range[i * n + j] = range;
             }
         }
-        Ok(Self { kinds: n, entries, pair_range, max_range })
+        let mirrored = (0..entries.len())
+            .map(|index| {
+                let (pair, relation) = (index / 2, index % 2);
+                let reverse = ((pair % n) * n + pair / n) * 2 + relation;
+                entries[index].is_some() && entries[index] == entries[reverse]
+            })
+            .collect();
+        Ok(Self { kinds: n, entries, mirrored, pair_range, max_range })
     }
 
     #[inline]
@@ -219,6 +229,26 @@ impl<L: PairLaw> InteractionTable<L> {
     #[inline]
     pub fn get_packed(&self, i: u16, j: u16, relation: Relation) -> Option<&L::Coefficients> {
         self.entries[(i as usize * self.kinds + j as usize) * 2 + relation as usize].as_ref()
+    }
+
+    /// Both directions of a pair by raw packed kind indices: the coefficients
+    /// for the force on `i` from `j`, for the force on `j` from `i`, and
+    /// whether they are equal (the force is then one evaluation, equal and
+    /// opposite). `None` when the pair does not interact in `relation`.
+    #[inline]
+    pub fn pair_packed(
+        &self,
+        i: u16,
+        j: u16,
+        relation: Relation,
+    ) -> Option<(&L::Coefficients, &L::Coefficients, bool)> {
+        let (i, j) = (i as usize, j as usize);
+        let forward = (i * self.kinds + j) * 2 + relation as usize;
+        let backward = (j * self.kinds + i) * 2 + relation as usize;
+        match (&self.entries[forward], &self.entries[backward]) {
+            (Some(a), Some(b)) => Some((a, b, self.mirrored[forward])),
+            _ => None,
+        }
     }
 
     /// The largest gap beyond contact at which kinds `i` and `j` interact in any

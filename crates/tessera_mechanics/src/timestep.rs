@@ -17,7 +17,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use tessera_core::{KindId, Real};
-use tessera_spatial::{CHUNK, VerletList};
+use tessera_spatial::{CHUNK, VerletList, Window, for_each_pair};
 
 use crate::{InteractionTable, PackedParticles, PairLaw, Relation, Wall, kernel::direction, law::equivalent_radius};
 
@@ -206,55 +206,110 @@ pub fn configuration_critical_step<L: PairLaw, const D: usize>(
     scene: &SceneExtent<D>,
     t: Real,
 ) -> CriticalStep {
-    let per_chunk: Vec<CriticalStep> = (0..p.len().div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|chunk| {
-            let mut best = CriticalStep::unconstrained();
-            // one buffer per chunk, not an allocation per particle
-            let mut contacts = Vec::new();
-            for i in chunk * CHUNK..((chunk + 1) * CHUNK).min(p.len()) {
-                best = best.min(particle_critical_step(law, table, dynamics, p, list, scene, t, i, &mut contacts));
-            }
-            best
+    let mut rows = vec![Contacts::default(); p.len()];
+    for_each_pair(list, &mut rows, |i, window| pair_contacts(law, table, dynamics, p, list, scene, i, window));
+    let per_chunk: Vec<CriticalStep> = rows
+        .par_chunks(CHUNK)
+        .enumerate()
+        .map(|(chunk, rows)| {
+            rows.iter().enumerate().fold(CriticalStep::unconstrained(), |best, (k, row)| {
+                best.min(particle_critical_step(law, table, dynamics, p, scene, t, chunk * CHUNK + k, row))
+            })
         })
         .collect();
     per_chunk.into_iter().fold(CriticalStep::unconstrained(), CriticalStep::min)
 }
 
+/// What the Gershgorin bounds need of one particle's contacts.
+#[derive(Clone, Copy, Debug, Default)]
+struct Contacts {
+    /// Contacts with particles and walls.
+    count: u32,
+    /// Sum of the tangent stiffnesses k_IJ, N/m.
+    stiffness: Real,
+    /// Over mobile partners, the sum of `k_IJ * coupling`.
+    coupled_stiffness: Real,
+    /// Over mobile partners, the sum of `coupling`: `1 / sqrt(m_I m_J)`
+    /// (inertial) or `1 / sqrt(g_I g_J)` with `g = beta + gamma` (overdamped).
+    coupling: Real,
+    /// The stiffest listed partner and its stiffness.
+    partner: Option<(Real, u32)>,
+}
+
+impl Contacts {
+    fn add(&mut self, k: Real, coupling: Option<Real>, partner: usize) {
+        self.count += 1;
+        self.stiffness += k;
+        if let Some(c) = coupling {
+            self.coupled_stiffness += k * c;
+            self.coupling += c;
+        }
+        if self.partner.is_none_or(|(best, _)| k > best) {
+            self.partner = Some((k, partner as u32));
+        }
+    }
+}
+
+/// The coupling of a mobile body to a mobile partner (see [`Contacts`]).
+fn coupling(dynamics: Dynamics, me: &KindInertia, other: &KindInertia) -> Option<Real> {
+    other.mobile().then(|| match dynamics {
+        Dynamics::Inertial => 1.0 / (me.mass * other.mass).sqrt(),
+        Dynamics::Overdamped => 1.0 / ((me.drag + me.medium_drag) * (other.drag + other.medium_drag)).sqrt(),
+    })
+}
+
+/// Adds the tangent stiffness of each forward pair of `i` in range to the
+/// contacts of whichever of its two particles is mobile.
 #[allow(clippy::too_many_arguments)]
-fn particle_critical_step<L: PairLaw, const D: usize>(
+fn pair_contacts<L: PairLaw, const D: usize>(
     law: &L,
     table: &InteractionTable<L>,
     dynamics: Dynamics,
     p: &PackedParticles<D>,
     list: &VerletList,
     scene: &SceneExtent<D>,
+    i: usize,
+    window: &mut Window<Contacts>,
+) {
+    let ri = p.radius[i];
+    let me = scene.inertia[p.kind[i] as usize];
+    for &j in list.forward(i) {
+        let j = j as usize;
+        let Some((c_ij, c_ji, _)) = table.pair_packed(p.kind[i], p.kind[j], Relation::of(p.cell[i], p.cell[j])) else {
+            continue;
+        };
+        let other = scene.inertia[p.kind[j] as usize];
+        let rj = p.radius[j];
+        let (_, r) = direction(p.boundary.separation(p.position[j] - p.position[i]), p.id[i], p.id[j]);
+        let alpha = ri + rj - r;
+        let r_star = equivalent_radius(ri, rj);
+        if me.mobile() && alpha >= -law.range(c_ij) {
+            window.at(i).add(law.max_stiffness(c_ij, alpha, r_star), coupling(dynamics, &me, &other), j);
+        }
+        if other.mobile() && alpha >= -law.range(c_ji) {
+            window.at(j).add(law.max_stiffness(c_ji, alpha, r_star), coupling(dynamics, &other, &me), i);
+        }
+    }
+}
+
+/// The bound of one particle from its particle contacts and its walls.
+#[allow(clippy::too_many_arguments)]
+fn particle_critical_step<L: PairLaw, const D: usize>(
+    law: &L,
+    table: &InteractionTable<L>,
+    dynamics: Dynamics,
+    p: &PackedParticles<D>,
+    scene: &SceneExtent<D>,
     t: Real,
     i: usize,
-    contacts: &mut Vec<(Real, Option<KindInertia>, Option<usize>)>,
+    row: &Contacts,
 ) -> CriticalStep {
     let me = scene.inertia[p.kind[i] as usize];
     if !me.mobile() {
         return CriticalStep::unconstrained();
     }
-    // (stiffness k_IJ, other body's inertia if mobile)
-    contacts.clear();
+    let mut contacts = *row;
     let ri = p.radius[i];
-    for &j in list.neighbours(i) {
-        let j = j as usize;
-        let Some(c) = table.get_packed(p.kind[i], p.kind[j], Relation::of(p.cell[i], p.cell[j])) else {
-            continue;
-        };
-        let rj = p.radius[j];
-        let (_, r) = direction(p.boundary.separation(p.position[j] - p.position[i]), p.id[i], p.id[j]);
-        let alpha = ri + rj - r;
-        if alpha < -law.range(c) {
-            continue;
-        }
-        let other = scene.inertia[p.kind[j] as usize];
-        let k = law.max_stiffness(c, alpha, equivalent_radius(ri, rj));
-        contacts.push((k, other.mobile().then_some(other), Some(j)));
-    }
     for wall in scene.walls {
         let Some(c) = table.get_packed(p.kind[i], wall.kind.0, Relation::OtherCell) else {
             continue;
@@ -263,43 +318,22 @@ fn particle_critical_step<L: PairLaw, const D: usize>(
         if alpha < -law.range(c) {
             continue;
         }
-        contacts.push((law.max_stiffness(c, alpha, ri), None, None));
+        contacts.count += 1;
+        contacts.stiffness += law.max_stiffness(c, alpha, ri);
     }
-    let n = contacts.len() as Real;
-    let stiffness_sum: Real = contacts.iter().map(|c| c.0).sum();
-    let partner = contacts
-        .iter()
-        .filter(|c| c.2.is_some())
-        .fold(None::<(Real, usize)>, |best, c| match best {
-            Some((k, _)) if k >= c.0 => best,
-            _ => Some((c.0, c.2.unwrap_or(0))),
-        })
-        .map(|(_, j)| j);
-    let drag = if contacts.is_empty() { 0.0 } else { me.drag };
+    let drag = if contacts.count == 0 { 0.0 } else { me.drag };
     let dt = match dynamics {
         Dynamics::Inertial => {
-            let mut lambda = stiffness_sum / me.mass;
-            let mut zeta = (drag + me.medium_drag) / me.mass;
-            for (k, other, _) in contacts.iter() {
-                if let Some(o) = other {
-                    let scale = 1.0 / (me.mass * o.mass).sqrt();
-                    lambda += k * scale;
-                    zeta += drag / n * scale;
-                }
-            }
+            let lambda = contacts.stiffness / me.mass + contacts.coupled_stiffness;
+            let zeta = (drag + me.medium_drag) / me.mass + drag / contacts.count.max(1) as Real * contacts.coupling;
             lagged_damping_limit(lambda, zeta)
         }
         Dynamics::Overdamped => {
-            let g = drag + me.medium_drag;
-            let mut lambda = stiffness_sum / g;
-            for (k, other, _) in contacts.iter() {
-                if let Some(o) = other {
-                    lambda += k / (g * (o.drag + o.medium_drag)).sqrt();
-                }
-            }
+            let lambda = contacts.stiffness / (drag + me.medium_drag) + contacts.coupled_stiffness;
             if lambda > 0.0 { 2.0 / lambda } else { Real::INFINITY }
         }
     };
+    let partner = contacts.partner.map(|(_, j)| j as usize);
     CriticalStep { dt, source: CriticalSource::Particle { index: i, partner } }
 }
 

@@ -119,7 +119,7 @@ fn measure_cells<L: PairLaw, const D: usize>(
     let mut contacts: BTreeMap<u64, BTreeMap<u64, Real>> = BTreeMap::new();
     for i in 0..hood.list.len().min(cell.len()) {
         let Some(a) = cell[i] else { continue };
-        for &j in hood.list.neighbours(i) {
+        for &j in hood.list.forward(i) {
             let j = j as usize;
             let Some(b) = cell[j] else { continue };
             if a == b {

@@ -79,6 +79,7 @@ impl<const D: usize> Sensing<'_, D> {
         }
         self.hood
             .list
+            .full()
             .neighbours(i)
             .iter()
             .filter_map(|&j| {

@@ -258,7 +258,7 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
 
     /// Directed neighbour-list entries (pairs within range plus skin).
     pub fn neighbour_entries(&self) -> usize {
-        self.world.resource::<Neighbourhood<D>>().list.entries()
+        2 * self.world.resource::<Neighbourhood<D>>().list.pairs()
     }
 
     /// The ECS world, for queries and rules.

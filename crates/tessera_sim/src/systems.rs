@@ -163,9 +163,8 @@ fn rebuild<L: PairLaw, const D: usize>(
         let boundary = packed.boundary;
         packed.position.iter_mut().for_each(|x| *x = boundary.wrap(*x));
     }
-    let cell = list_cell_size(packed, model, settings);
-    let order =
-        CellGrid::build_in(&packed.position, cell, &packed.boundary).spatial_order(&packed.position, &packed.id);
+    let mut grid = CellGrid::build_in(&packed.position, list_cell_size(packed, model, settings), &packed.boundary);
+    let order = grid.reorder_spatially(&packed.id);
     packed.permute(&order);
     let mut new_slot = vec![0u32; order.len()];
     for (k, &old) in order.iter().enumerate() {
@@ -176,7 +175,7 @@ fn rebuild<L: PairLaw, const D: usize>(
             slot.0 = s;
         }
     }
-    build_list(packed, hood, model, settings);
+    list_on_grid(&grid, packed, hood, model, settings);
     hood.rebuilds += 1;
     packed.layout_dirty = false;
 }
@@ -191,10 +190,21 @@ pub(crate) fn build_list<L: PairLaw, const D: usize>(
     settings: &Settings,
 ) {
     let grid = CellGrid::build_in(&packed.position, list_cell_size(packed, model, settings), &packed.boundary);
+    list_on_grid(&grid, packed, hood, model, settings);
+}
+
+/// Builds the Verlet list on a grid of the packed slots as they are.
+fn list_on_grid<L: PairLaw, const D: usize>(
+    grid: &CellGrid<D>,
+    packed: &Packed<D>,
+    hood: &mut Neighbourhood<D>,
+    model: &Model<L>,
+    settings: &Settings,
+) {
     let (kind, radius, table) = (&packed.kind, &packed.radius, &model.table);
     // the old list goes first: the peak memory of a rebuild is one list, not two
     hood.list = VerletList::default();
-    hood.list = VerletList::build_with_grid(&grid, &packed.position, settings.skin, |i, j| {
+    hood.list = VerletList::build_with_grid(grid, &packed.position, settings.skin, |i, j| {
         table.pair_range(kind[i], kind[j]).map(|gap| radius[i] + radius[j] + gap)
     });
     hood.tracker.record(&packed.position, &packed.radius);
@@ -362,7 +372,8 @@ fn deepest_neighbour<const D: usize>(packed: &Packed<D>, list: &VerletList, i: u
     if i >= list.len() {
         return None;
     }
-    list.neighbours(i)
+    list.full()
+        .neighbours(i)
         .iter()
         .map(|&j| {
             let j = j as usize;

@@ -189,11 +189,25 @@ impl<const D: usize> CellGrid<D> {
 
     /// The permutation that sorts particles by (cell, then `key`): applied to the
     /// packed buffers it puts spatial neighbours next to each other in memory.
-    pub fn spatial_order(&self, positions: &[Vector<D>], key: &[u64]) -> Vec<u32> {
-        let mut order: Vec<(usize, u64, u32)> =
-            positions.iter().enumerate().map(|(i, x)| (self.linear(self.cell_of(x)), key[i], i as u32)).collect();
-        order.sort_unstable();
-        order.into_iter().map(|(_, _, i)| i).collect()
+    /// The grid is re-labelled for the permuted buffers (its members become
+    /// `0..n` in cell order), so it serves them without being built again.
+    ///
+    /// ```
+    /// use tessera_core::Vector;
+    /// use tessera_spatial::CellGrid;
+    /// let x: Vec<Vector<2>> = vec![[3.0, 3.0].into(), [0.5, 0.0].into(), [0.0, 0.0].into()];
+    /// let mut grid = CellGrid::build(&x, 1.0);
+    /// let order = grid.reorder_spatially(&[7, 9, 8]);
+    /// assert_eq!(order, vec![2, 1, 0]); // cell (0, 0) first, ids 8 then 9
+    /// let permuted: Vec<_> = order.iter().map(|&o| x[o as usize]).collect();
+    /// assert_eq!(grid.members(grid.linear(grid.cell_of(&permuted[0]))), &[0, 1]);
+    /// ```
+    pub fn reorder_spatially(&mut self, key: &[u64]) -> Vec<u32> {
+        for cell in 0..self.cell_start.len() - 1 {
+            let (start, end) = (self.cell_start[cell] as usize, self.cell_start[cell + 1] as usize);
+            self.members[start..end].sort_unstable_by_key(|&i| (key[i as usize], i));
+        }
+        std::mem::replace(&mut self.members, (0..key.len() as u32).collect())
     }
 }
 

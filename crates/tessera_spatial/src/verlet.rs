@@ -1,17 +1,27 @@
-//! A full Verlet neighbour list in compressed-row form, and its brute-force reference.
+//! A half Verlet neighbour list in compressed-row form, its full (two-sided)
+//! view, and the brute-force reference.
+//!
+//! Each pair is stored once, in the row of the particle for which it is
+//! *forward*: the partner follows it in cyclic index order, at most half way
+//! round. On spatially sorted buffers a particle's forward partners lie within
+//! a short index window ([`VerletList::forward_span`]), which is what lets
+//! [`crate::for_each_pair`] scatter to both particles of a pair in parallel.
 //!
 //! The rows are kept in the blocks of [`CHUNK`] particles the parallel build
 //! makes them in, each block trimmed to its length: no block is copied into
 //! one array, so a rebuild holds the new list once (plus the old one until
 //! it is replaced), not twice.
 
+use std::sync::OnceLock;
+
 use rayon::prelude::*;
 use tessera_core::{Boundary, Real, Vector};
 
 use crate::{CHUNK, CellGrid};
 
-/// For each particle, the indices of every particle within its interaction
-/// range plus the skin, ascending.
+/// Every pair of particles within their interaction range plus the skin,
+/// each listed once, in the row of the particle it is forward for (see
+/// [`Self::forward`]).
 ///
 /// ```
 /// use tessera_core::Vector;
@@ -19,8 +29,9 @@ use crate::{CHUNK, CellGrid};
 /// let x: Vec<Vector<2>> = vec![[0.0, 0.0].into(), [1.0, 0.0].into(), [5.0, 0.0].into()];
 /// // every pair interacts up to a centre distance of 1.5, skin 0.1
 /// let list = VerletList::build(&x, 1.5, 0.1, |_, _| Some(1.5));
-/// assert_eq!(list.neighbours(0), &[1]);
-/// assert_eq!(list.neighbours(2), &[] as &[u32]);
+/// assert_eq!(list.forward(0), &[1]);
+/// assert_eq!(list.pairs(), 1);
+/// assert_eq!(list.full().neighbours(1), &[0]);
 /// ```
 #[derive(Clone, Debug, Default)]
 pub struct VerletList {
@@ -28,6 +39,11 @@ pub struct VerletList {
     blocks: Vec<Vec<u32>>,
     /// Per particle, where its neighbours end in its block.
     ends: Vec<u32>,
+    /// One more than the largest cyclic index gap of a forward pair (see
+    /// [`Self::forward_neighbours`]).
+    forward_span: usize,
+    /// Both sides of every pair, made on first request.
+    full: OnceLock<FullNeighbours>,
 }
 
 impl VerletList {
@@ -64,30 +80,38 @@ impl VerletList {
     where
         F: Fn(usize, usize) -> Option<Real> + Sync,
     {
-        let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..positions.len().div_ceil(CHUNK))
+        let n = positions.len();
+        let chunks: Vec<(Vec<u32>, Vec<u32>, usize)> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|chunk| {
                 let start = chunk * CHUNK;
-                let end = (start + CHUNK).min(positions.len());
+                let end = (start + CHUNK).min(n);
                 let mut ends = Vec::with_capacity(end - start);
                 let mut found = Vec::new();
+                let mut span = 1;
                 for i in start..end {
                     let before = found.len();
-                    for_each_neighbour(grid, positions, skin, &range, i, |j| found.push(j));
-                    found[before..].sort_unstable();
+                    let reach = forward_reach(n, i);
+                    let forward = |j: usize| (1..=reach).contains(&cyclic_gap(n, i, j));
+                    for_each_neighbour(grid, positions, skin, &range, i, forward, |j| found.push(j));
+                    for &j in &found[before..] {
+                        span = span.max(cyclic_gap(n, i, j as usize) + 1);
+                    }
                     ends.push(found.len() as u32);
                 }
                 found.shrink_to_fit();
-                (ends, found)
+                (ends, found, span)
             })
             .collect();
-        let mut ends = Vec::with_capacity(positions.len());
+        let mut ends = Vec::with_capacity(n);
         let mut blocks = Vec::with_capacity(chunks.len());
-        for (block_ends, found) in chunks {
+        let mut forward_span = 1;
+        for (block_ends, found, span) in chunks {
             ends.extend_from_slice(&block_ends);
             blocks.push(found);
+            forward_span = forward_span.max(span);
         }
-        Self { blocks, ends }
+        Self { blocks, ends, forward_span, full: OnceLock::new() }
     }
 
     /// The number of directed (i, j) entries [`Self::build_in`] would list,
@@ -114,17 +138,42 @@ impl VerletList {
             .into_par_iter()
             .map(|i| {
                 let mut n = 0;
-                for_each_neighbour(&grid, positions, skin, &range, i, |_| n += 1);
+                for_each_neighbour(&grid, positions, skin, &range, i, |j| j != i, |_| n += 1);
                 n
             })
             .sum()
     }
 
-    /// The neighbours of particle `i`, ascending.
+    /// The partners of particle `i` for which the pair is forward (`j - i`
+    /// mod n in `1..=n/2`, the pair half way round belonging to the particle
+    /// in the first half), in the grid's cell order (fixed by the positions
+    /// alone). Every listed pair is in exactly one row.
+    ///
+    /// ```
+    /// use tessera_core::Vector;
+    /// use tessera_spatial::VerletList;
+    /// let x: Vec<Vector<2>> = (0..4).map(|k| [k as f64 * 0.1, 0.0].into()).collect();
+    /// let list = VerletList::build(&x, 1.0, 0.0, |_, _| Some(1.0));
+    /// // the six pairs (0,1) (0,2) (1,2) (1,3) (2,3) (3,0), each once
+    /// let rows: Vec<Vec<u32>> = (0..4).map(|i| {
+    ///     let mut row = list.forward(i).to_vec();
+    ///     row.sort();
+    ///     row
+    /// }).collect();
+    /// assert_eq!(rows, vec![vec![1, 2], vec![2, 3], vec![3], vec![0]]);
+    /// assert_eq!(list.forward_span(), 3);
+    /// ```
     #[inline]
-    pub fn neighbours(&self, i: usize) -> &[u32] {
+    pub fn forward(&self, i: usize) -> &[u32] {
         let start = if i.is_multiple_of(CHUNK) { 0 } else { self.ends[i - 1] as usize };
         &self.blocks[i / CHUNK][start..self.ends[i] as usize]
+    }
+
+    /// One more than the largest cyclic gap `j - i` (mod n) of any forward
+    /// pair: particle `i`'s forward neighbours all lie in `i + 1 .. i + span`
+    /// (mod n), so passes over index windows of that width never collide.
+    pub fn forward_span(&self) -> usize {
+        self.forward_span
     }
 
     /// Number of particles the list was built for.
@@ -137,14 +186,83 @@ impl VerletList {
         self.len() == 0
     }
 
-    /// Total number of directed (i, j) entries.
-    pub fn entries(&self) -> usize {
+    /// Number of listed pairs (each once).
+    pub fn pairs(&self) -> usize {
         self.blocks.iter().map(Vec::len).sum()
+    }
+
+    /// Both sides of every pair: each particle's row holds all its listed
+    /// neighbours, ascending (for readers that ask about one particle, such as
+    /// sensing; the passes over pairs never need it). Made on the first call
+    /// and kept with the list.
+    pub fn full(&self) -> &FullNeighbours {
+        self.full.get_or_init(|| self.transpose())
+    }
+
+    fn transpose(&self) -> FullNeighbours {
+        let n = self.len();
+        let mut start = vec![0u32; n + 1];
+        for i in 0..n {
+            for &j in self.forward(i) {
+                start[i + 1] += 1;
+                start[j as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut entries = vec![0u32; start[n] as usize];
+        for i in 0..n {
+            for &j in self.forward(i) {
+                for (row, other) in [(i, j), (j as usize, i as u32)] {
+                    entries[fill[row] as usize] = other;
+                    fill[row] += 1;
+                }
+            }
+        }
+        for i in 0..n {
+            entries[start[i] as usize..start[i + 1] as usize].sort_unstable();
+        }
+        FullNeighbours { start, entries }
     }
 }
 
-/// Calls `found(j)` for every `j` within `range(i, j) + skin` of particle `i`,
-/// in the grid's cell order.
+/// Every particle's listed neighbours, both sides of each pair of a
+/// [`VerletList`], in compressed rows.
+#[derive(Clone, Debug, Default)]
+pub struct FullNeighbours {
+    start: Vec<u32>,
+    entries: Vec<u32>,
+}
+
+impl FullNeighbours {
+    /// The listed neighbours of particle `i`, ascending; empty past the end.
+    pub fn neighbours(&self, i: usize) -> &[u32] {
+        match (self.start.get(i), self.start.get(i + 1)) {
+            (Some(&a), Some(&b)) => &self.entries[a as usize..b as usize],
+            _ => &[],
+        }
+    }
+}
+
+/// How far round the index cycle particle `i` of `n` owns its pairs: gaps
+/// `1..=reach` are forward. With n even, the pair half way round belongs to
+/// the particle in the first half.
+#[inline]
+fn forward_reach(n: usize, i: usize) -> usize {
+    if n.is_multiple_of(2) && i >= n / 2 { (n / 2).saturating_sub(1) } else { n / 2 }
+}
+
+/// `j - i` modulo `n` (both below `n`).
+#[inline]
+fn cyclic_gap(n: usize, i: usize, j: usize) -> usize {
+    if j >= i { j - i } else { j + n - i }
+}
+
+/// Calls `found(j)` for every `j` that passes `keep` (tested first: it is the
+/// cheaper test) and lies within `range(i, j) + skin` of particle `i`, in the
+/// grid's cell order.
 #[inline]
 fn for_each_neighbour<const D: usize, F>(
     grid: &CellGrid<D>,
@@ -152,6 +270,7 @@ fn for_each_neighbour<const D: usize, F>(
     skin: Real,
     range: &F,
     i: usize,
+    keep: impl Fn(usize) -> bool,
     mut found: impl FnMut(u32),
 ) where
     F: Fn(usize, usize) -> Option<Real>,
@@ -160,7 +279,7 @@ fn for_each_neighbour<const D: usize, F>(
     grid.for_each_adjacent_cell(grid.cell_of(&xi), |cell| {
         for &j in grid.members(cell) {
             let j_index = j as usize;
-            if j_index == i {
+            if !keep(j_index) {
                 continue;
             }
             if let Some(r) = range(i, j_index) {
@@ -222,8 +341,17 @@ mod tests {
                     |i: usize, j: usize| (i.is_multiple_of(2) || j.is_multiple_of(2)).then(|| r[i] + r[j] + 0.4);
                 let list = VerletList::build_in(&x, 0.6 + 0.4, skin, &boundary, range);
                 let reference = brute_force_neighbours(&x, skin, &boundary, range);
+                let full = list.full();
                 for (i, expected) in reference.iter().enumerate() {
-                    assert_eq!(list.neighbours(i), expected.as_slice(), "particle {i}, skin {skin}, {boundary:?}");
+                    assert_eq!(full.neighbours(i), expected.as_slice(), "particle {i}, skin {skin}, {boundary:?}");
+                }
+                // each pair once, within the forward span
+                assert_eq!(2 * list.pairs(), reference.iter().map(Vec::len).sum::<usize>());
+                for i in 0..x.len() {
+                    for &j in list.forward(i) {
+                        let gap = (j as usize + x.len() - i) % x.len();
+                        assert!(gap >= 1 && gap < list.forward_span() && gap <= x.len() / 2, "pair ({i}, {j})");
+                    }
                 }
             }
         }
