@@ -497,6 +497,22 @@ fn run_in<const D: usize>(
     // time went, in summary.json's `stage_seconds`
     prepared.builder = prepared.builder.threads(options.threads).time_stages(true);
     let (mut sim, plan) = prepared.build()?;
+    // one entry into the thread pool for the whole run, not one per step
+    sim.in_pool(|sim| drive(sim, &plan, options, scene, &scene_value, checkpoint, interrupt, started))
+}
+
+/// Runs a built simulation through the scene's phases, writing its outputs.
+#[allow(clippy::too_many_arguments)]
+fn drive<const D: usize>(
+    mut sim: &mut Sim<D, PaperLaw>,
+    plan: &Plan<D>,
+    options: &RunOptions,
+    scene: &Scene,
+    scene_value: &Value,
+    checkpoint: Option<Checkpoint<D>>,
+    interrupt: &AtomicBool,
+    started: Instant,
+) -> Result<RunReport, CliError> {
     let dir = options.out.as_path();
     for sub in ["frames", "images"] {
         fs::create_dir_all(dir.join(sub)).map_err(|e| io(&dir.join(sub), e))?;

@@ -69,7 +69,7 @@ pub struct WallContact<const D: usize> {
 pub struct Sim<const D: usize, L: PairLaw> {
     world: World,
     schedule: Schedule,
-    pool: rayon::ThreadPool,
+    pool: std::sync::Arc<rayon::ThreadPool>,
     critical: CriticalStep,
     threads: usize,
     law: std::marker::PhantomData<L>,
@@ -83,7 +83,7 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         critical: CriticalStep,
         threads: usize,
     ) -> Self {
-        Self { world, schedule, pool, critical, threads, law: std::marker::PhantomData }
+        Self { world, schedule, pool: std::sync::Arc::new(pool), critical, threads, law: std::marker::PhantomData }
     }
 
     pub(crate) fn describe_source(world: &World, critical: &CriticalStep) -> String {
@@ -92,32 +92,62 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
 
     /// Takes one step.
     pub fn step(&mut self) -> Result<(), SimError> {
-        if let Some(e) = &self.world.resource::<Halt>().0 {
-            return Err(e.clone().into());
-        }
-        let (world, schedule) = (&mut self.world, &mut self.schedule);
-        self.pool.install(|| schedule.run(world));
-        self.world.clear_trackers();
-        match &self.world.resource::<Halt>().0 {
-            Some(e) => Err(e.clone().into()),
-            None => Ok(()),
-        }
+        self.steps_while(|_, taken| taken < 1)
     }
 
     /// Takes `n` steps, stopping at the first error.
     pub fn run_steps(&mut self, n: u64) -> Result<(), SimError> {
-        for _ in 0..n {
-            self.step()?;
-        }
-        Ok(())
+        self.steps_while(|_, taken| taken < n)
     }
 
     /// Steps until the simulated time reaches `t` (s).
     pub fn run_until(&mut self, t: Real) -> Result<(), SimError> {
-        while self.clock().time < t {
-            self.step()?;
-        }
-        Ok(())
+        self.steps_while(|clock, _| clock.time < t)
+    }
+
+    /// Runs `f` inside the simulation's thread pool. A driver that steps one
+    /// step at a time (to write outputs between steps) enters the pool once
+    /// this way instead of once per step, which on a small scene is a large
+    /// part of the step's cost (a thread hand-over each time).
+    ///
+    /// ```
+    /// use tessera_core::{KindRegistry, Vector};
+    /// use tessera_sim::{ParticleSpec, SimBuilder};
+    /// let c = KindRegistry::paper().id("C").unwrap();
+    /// let mut b = SimBuilder::<2>::new().threads(2);
+    /// b.add_particle(ParticleSpec::new(c, Vector::<2>::zeros()));
+    /// let mut sim = b.build().unwrap();
+    /// let steps = sim.in_pool(|sim| {
+    ///     for _ in 0..3 {
+    ///         sim.step().unwrap();
+    ///     }
+    ///     sim.clock().step
+    /// });
+    /// assert_eq!(steps, 3);
+    /// ```
+    pub fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
+        let pool = std::sync::Arc::clone(&self.pool);
+        pool.install(|| f(self))
+    }
+
+    /// Steps while `go(clock, steps taken so far)` holds, inside the
+    /// simulation's thread pool (entered once, not once per step).
+    fn steps_while(&mut self, go: impl Fn(&Clock, u64) -> bool + Sync) -> Result<(), SimError> {
+        let (world, schedule) = (&mut self.world, &mut self.schedule);
+        self.pool.install(|| {
+            let mut taken = 0;
+            loop {
+                if let Some(e) = &world.resource::<Halt>().0 {
+                    return Err(e.clone().into());
+                }
+                if !go(world.resource::<Clock>(), taken) {
+                    return Ok(());
+                }
+                schedule.run(world);
+                world.clear_trackers();
+                taken += 1;
+            }
+        })
     }
 
     /// Steps taken and simulated time.
