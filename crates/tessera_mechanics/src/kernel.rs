@@ -11,8 +11,9 @@
 //! switches, so a scene without drag or without contact-force output pays nothing
 //! for them.
 
+use rayon::prelude::*;
 use tessera_core::{Boundary, Real, Vector, boundary::near_image};
-use tessera_spatial::{VerletList, Window, for_each_pair};
+use tessera_spatial::{CHUNK, VerletList, Window, for_each_pair};
 
 use crate::{InteractionTable, PairLaw, Relation, law::equivalent_radius};
 
@@ -104,8 +105,12 @@ pub fn pair_forces<L: PairLaw, const D: usize>(
     list: &VerletList,
     out: &mut Vec<PairSum<D>>,
 ) {
-    out.clear();
-    out.resize(p.len(), PairSum::default());
+    if out.len() == p.len() {
+        out.par_chunks_mut(CHUNK).for_each(|sums| sums.fill(PairSum::default()));
+    } else {
+        out.clear();
+        out.resize(p.len(), PairSum::default());
+    }
     let (law, table) = (model.law, model.table);
     // one monomorphised loop per combination: a scene pays only for what it uses
     match (model.drag, model.contact, p.boundary.is_periodic()) {

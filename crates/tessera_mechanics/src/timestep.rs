@@ -206,8 +206,12 @@ pub fn configuration_critical_step<L: PairLaw, const D: usize>(
     scene: &SceneExtent<D>,
     t: Real,
 ) -> CriticalStep {
+    // the coupling of every ordered pair of kinds, once (not a square root per pair)
+    let kinds = scene.inertia.len();
+    let couplings: Vec<Option<Real>> =
+        (0..kinds * kinds).map(|k| coupling(dynamics, &scene.inertia[k / kinds], &scene.inertia[k % kinds])).collect();
     let mut rows = vec![Contacts::default(); p.len()];
-    for_each_pair(list, &mut rows, |i, window| pair_contacts(law, table, dynamics, p, list, scene, i, window));
+    for_each_pair(list, &mut rows, |i, window| pair_contacts(law, table, &couplings, p, list, scene, i, window));
     let per_chunk: Vec<CriticalStep> = rows
         .par_chunks(CHUNK)
         .enumerate()
@@ -264,7 +268,7 @@ fn coupling(dynamics: Dynamics, me: &KindInertia, other: &KindInertia) -> Option
 fn pair_contacts<L: PairLaw, const D: usize>(
     law: &L,
     table: &InteractionTable<L>,
-    dynamics: Dynamics,
+    couplings: &[Option<Real>],
     p: &PackedParticles<D>,
     list: &VerletList,
     scene: &SceneExtent<D>,
@@ -272,22 +276,25 @@ fn pair_contacts<L: PairLaw, const D: usize>(
     window: &mut Window<Contacts>,
 ) {
     let ri = p.radius[i];
-    let me = scene.inertia[p.kind[i] as usize];
+    let ki = p.kind[i] as usize;
+    let me = scene.inertia[ki];
+    let kinds = scene.inertia.len();
     for &j in list.forward(i) {
         let j = j as usize;
         let Some((c_ij, c_ji, _)) = table.pair_packed(p.kind[i], p.kind[j], Relation::of(p.cell[i], p.cell[j])) else {
             continue;
         };
-        let other = scene.inertia[p.kind[j] as usize];
+        let kj = p.kind[j] as usize;
+        let other = scene.inertia[kj];
         let rj = p.radius[j];
         let (_, r) = direction(p.boundary.separation(p.position[j] - p.position[i]), p.id[i], p.id[j]);
         let alpha = ri + rj - r;
         let r_star = equivalent_radius(ri, rj);
         if me.mobile() && alpha >= -law.range(c_ij) {
-            window.at(i).add(law.max_stiffness(c_ij, alpha, r_star), coupling(dynamics, &me, &other), j);
+            window.at(i).add(law.max_stiffness(c_ij, alpha, r_star), couplings[ki * kinds + kj], j);
         }
         if other.mobile() && alpha >= -law.range(c_ji) {
-            window.at(j).add(law.max_stiffness(c_ji, alpha, r_star), coupling(dynamics, &other, &me), i);
+            window.at(j).add(law.max_stiffness(c_ji, alpha, r_star), couplings[kj * kinds + ki], i);
         }
     }
 }

@@ -52,8 +52,9 @@ impl<const D: usize> SkinTracker<D> {
             let base = c * CHUNK;
             x.iter().zip(r).enumerate().any(|(k, (x, r))| {
                 let i = base + k;
-                let grow = (r - self.radii[i]).max(0.0);
-                (x - self.positions[i]).norm() + grow > half
+                // |dx| + grow > half, without a square root
+                let room = half - (r - self.radii[i]).max(0.0);
+                room < 0.0 || (x - self.positions[i]).norm_squared() > room * room
             })
         })
     }
