@@ -108,7 +108,11 @@ impl<const D: usize> CellGrid<D> {
         for (d, slot) in c.iter_mut().enumerate() {
             let offset = match &self.periodic {
                 None => x[d] - self.origin[d],
-                Some(l) => (x[d] - self.origin[d]).rem_euclid(l[d]),
+                Some(l) => {
+                    // inside the box (as after a wrap) needs no division
+                    let offset = x[d] - self.origin[d];
+                    if (0.0..l[d]).contains(&offset) { offset } else { offset.rem_euclid(l[d]) }
+                }
             };
             let f = (offset * self.inv_cell[d]).floor();
             *slot = if f <= 0.0 { 0 } else { (f as usize).min(self.dims[d] - 1) };
@@ -159,7 +163,7 @@ impl<const D: usize> CellGrid<D> {
                     *slot = k;
                 }
             } else if self.periodic.is_some() {
-                axis[d] = [(c[d] + n - 1) % n, c[d], (c[d] + 1) % n];
+                axis[d] = [if c[d] == 0 { n - 1 } else { c[d] - 1 }, c[d], if c[d] + 1 == n { 0 } else { c[d] + 1 }];
                 count[d] = 3;
             } else {
                 let (lo, hi) = (c[d].saturating_sub(1), (c[d] + 1).min(n - 1));
@@ -185,6 +189,14 @@ impl<const D: usize> CellGrid<D> {
                 pick[d] = 0;
             }
         }
+    }
+
+    /// The linear indices of the cells [`Self::for_each_adjacent_cell`] visits
+    /// around `c`, into `out` (cleared first): particles of one cell share
+    /// them, so a pass in cell order computes them once per cell.
+    pub fn adjacent_cells(&self, c: [usize; D], out: &mut Vec<usize>) {
+        out.clear();
+        self.for_each_adjacent_cell(c, |cell| out.push(cell));
     }
 
     /// The permutation that sorts particles by (cell, then `key`): applied to the

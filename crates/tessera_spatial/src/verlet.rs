@@ -89,11 +89,13 @@ impl VerletList {
                 let mut ends = Vec::with_capacity(end - start);
                 let mut found = Vec::new();
                 let mut span = 1;
+                let mut cells = AdjacentCells::default();
                 for i in start..end {
                     let before = found.len();
                     let reach = forward_reach(n, i);
                     let forward = |j: usize| (1..=reach).contains(&cyclic_gap(n, i, j));
-                    for_each_neighbour(grid, positions, skin, &range, i, forward, |j| found.push(j));
+                    let adjacent = cells.around(grid, &positions[i]);
+                    for_each_neighbour(grid, positions, skin, &range, i, adjacent, forward, |j| found.push(j));
                     for &j in &found[before..] {
                         span = span.max(cyclic_gap(n, i, j as usize) + 1);
                     }
@@ -136,9 +138,10 @@ impl VerletList {
         let grid = CellGrid::build_in(positions, max_range + skin, boundary);
         (0..positions.len())
             .into_par_iter()
-            .map(|i| {
+            .map_init(AdjacentCells::default, |cells, i| {
                 let mut n = 0;
-                for_each_neighbour(&grid, positions, skin, &range, i, |j| j != i, |_| n += 1);
+                let adjacent = cells.around(&grid, &positions[i]);
+                for_each_neighbour(&grid, positions, skin, &range, i, adjacent, |j| j != i, |_| n += 1);
                 n
             })
             .sum()
@@ -260,9 +263,30 @@ fn cyclic_gap(n: usize, i: usize, j: usize) -> usize {
     if j >= i { j - i } else { j + n - i }
 }
 
-/// Calls `found(j)` for every `j` that passes `keep` (tested first: it is the
-/// cheaper test) and lies within `range(i, j) + skin` of particle `i`, in the
-/// grid's cell order.
+/// The cells adjacent to the last cell asked about, kept while consecutive
+/// particles (sorted by cell) ask about the same one.
+#[derive(Default)]
+struct AdjacentCells {
+    cell: Option<usize>,
+    adjacent: Vec<usize>,
+}
+
+impl AdjacentCells {
+    fn around<const D: usize>(&mut self, grid: &CellGrid<D>, x: &Vector<D>) -> &[usize] {
+        let c = grid.cell_of(x);
+        let linear = grid.linear(c);
+        if self.cell != Some(linear) {
+            grid.adjacent_cells(c, &mut self.adjacent);
+            self.cell = Some(linear);
+        }
+        &self.adjacent
+    }
+}
+
+/// Calls `found(j)` for every `j` in the `adjacent` cells of particle `i`'s
+/// cell that passes `keep` (tested first: it is the cheaper test) and lies
+/// within `range(i, j) + skin` of `i`, in the grid's cell order.
+#[allow(clippy::too_many_arguments)]
 #[inline]
 fn for_each_neighbour<const D: usize, F>(
     grid: &CellGrid<D>,
@@ -270,13 +294,14 @@ fn for_each_neighbour<const D: usize, F>(
     skin: Real,
     range: &F,
     i: usize,
+    adjacent: &[usize],
     keep: impl Fn(usize) -> bool,
     mut found: impl FnMut(u32),
 ) where
     F: Fn(usize, usize) -> Option<Real>,
 {
     let xi = positions[i];
-    grid.for_each_adjacent_cell(grid.cell_of(&xi), |cell| {
+    for &cell in adjacent {
         for &j in grid.members(cell) {
             let j_index = j as usize;
             if !keep(j_index) {
@@ -289,7 +314,7 @@ fn for_each_neighbour<const D: usize, F>(
                 }
             }
         }
-    });
+    }
 }
 
 /// The O(N^2) reference: for each `i`, every `j` with `|x_i - x_j| < range(i, j) + skin`
