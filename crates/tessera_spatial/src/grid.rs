@@ -114,7 +114,9 @@ impl<const D: usize> CellGrid<D> {
                     if (0.0..l[d]).contains(&offset) { offset } else { offset.rem_euclid(l[d]) }
                 }
             };
-            let f = (offset * self.inv_cell[d]).floor();
+            // truncation is the floor for f > 0 (and `floor` is a library
+            // call on the baseline x86-64 target)
+            let f = offset * self.inv_cell[d];
             *slot = if f <= 0.0 { 0 } else { (f as usize).min(self.dims[d] - 1) };
         }
         c

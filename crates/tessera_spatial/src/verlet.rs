@@ -94,8 +94,15 @@ impl VerletList {
                     let before = found.len();
                     let reach = forward_reach(n, i);
                     let forward = |j: usize| (1..=reach).contains(&cyclic_gap(n, i, j));
+                    // a cell whose members (ascending) all lie outside i's
+                    // forward window holds no forward partner: skip it whole
+                    let may_hold = |first: usize, last: usize| {
+                        (last > i && first <= i + reach) || (i + reach >= n && first <= i + reach - n)
+                    };
                     let adjacent = cells.around(grid, &positions[i]);
-                    for_each_neighbour(grid, positions, skin, &range, i, adjacent, forward, |j| found.push(j));
+                    for_each_neighbour(grid, positions, skin, &range, i, adjacent, may_hold, forward, |j| {
+                        found.push(j)
+                    });
                     for &j in &found[before..] {
                         span = span.max(cyclic_gap(n, i, j as usize) + 1);
                     }
@@ -141,7 +148,7 @@ impl VerletList {
             .map_init(AdjacentCells::default, |cells, i| {
                 let mut n = 0;
                 let adjacent = cells.around(&grid, &positions[i]);
-                for_each_neighbour(&grid, positions, skin, &range, i, adjacent, |j| j != i, |_| n += 1);
+                for_each_neighbour(&grid, positions, skin, &range, i, adjacent, |_, _| true, |j| j != i, |_| n += 1);
                 n
             })
             .sum()
@@ -285,7 +292,9 @@ impl AdjacentCells {
 
 /// Calls `found(j)` for every `j` in the `adjacent` cells of particle `i`'s
 /// cell that passes `keep` (tested first: it is the cheaper test) and lies
-/// within `range(i, j) + skin` of `i`, in the grid's cell order.
+/// within `range(i, j) + skin` of `i`, in the grid's cell order. A cell is
+/// skipped whole when `may_hold(first, last)`, given its first and last
+/// (smallest and largest) member, says none of its members can pass `keep`.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn for_each_neighbour<const D: usize, F>(
@@ -295,6 +304,7 @@ fn for_each_neighbour<const D: usize, F>(
     range: &F,
     i: usize,
     adjacent: &[usize],
+    may_hold: impl Fn(usize, usize) -> bool,
     keep: impl Fn(usize) -> bool,
     mut found: impl FnMut(u32),
 ) where
@@ -302,7 +312,12 @@ fn for_each_neighbour<const D: usize, F>(
 {
     let xi = positions[i];
     for &cell in adjacent {
-        for &j in grid.members(cell) {
+        let members = grid.members(cell);
+        match (members.first(), members.last()) {
+            (Some(&first), Some(&last)) if may_hold(first as usize, last as usize) => {}
+            _ => continue,
+        }
+        for &j in members {
             let j_index = j as usize;
             if !keep(j_index) {
                 continue;
