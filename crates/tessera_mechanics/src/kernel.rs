@@ -13,7 +13,7 @@
 
 use rayon::prelude::*;
 use tessera_core::{Boundary, Real, Vector, boundary::near_image};
-use tessera_spatial::{CHUNK, VerletList, Window, for_each_pair};
+use tessera_spatial::{Absorb, CHUNK, VerletList, Window, for_each_pair};
 
 use crate::{InteractionTable, PairLaw, Relation, law::equivalent_radius};
 
@@ -64,6 +64,15 @@ pub struct PairSum<const D: usize> {
 impl<const D: usize> Default for PairSum<D> {
     fn default() -> Self {
         Self { force: Vector::zeros(), velocity_sum: Vector::zeros(), neighbours: 0, contact: 0.0 }
+    }
+}
+
+impl<const D: usize> Absorb for PairSum<D> {
+    fn absorb(&mut self, other: &Self) {
+        self.force += other.force;
+        self.velocity_sum += other.velocity_sum;
+        self.neighbours += other.neighbours;
+        self.contact += other.contact;
     }
 }
 

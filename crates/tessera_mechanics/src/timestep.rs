@@ -17,7 +17,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use tessera_core::{KindId, Real};
-use tessera_spatial::{CHUNK, VerletList, Window, for_each_pair};
+use tessera_spatial::{Absorb, CHUNK, VerletList, Window, for_each_pair};
 
 use crate::{InteractionTable, PackedParticles, PairLaw, Relation, Wall, kernel::direction, law::equivalent_radius};
 
@@ -250,6 +250,20 @@ impl Contacts {
         }
         if self.partner.is_none_or(|(best, _)| k > best) {
             self.partner = Some((k, partner as u32));
+        }
+    }
+}
+
+impl Absorb for Contacts {
+    fn absorb(&mut self, other: &Self) {
+        self.count += other.count;
+        self.stiffness += other.stiffness;
+        self.coupled_stiffness += other.coupled_stiffness;
+        self.coupling += other.coupling;
+        if let Some((k, j)) = other.partner
+            && self.partner.is_none_or(|(best, _)| k > best)
+        {
+            self.partner = Some((k, j));
         }
     }
 }

@@ -16,7 +16,7 @@ mod skin;
 mod verlet;
 
 pub use grid::CellGrid;
-pub use pair_pass::{Window, for_each_pair};
+pub use pair_pass::{Absorb, LANES, Window, for_each_pair};
 pub use skin::SkinTracker;
 pub use verlet::{FullNeighbours, VerletList, brute_force_neighbours};
 

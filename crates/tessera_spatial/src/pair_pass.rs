@@ -1,45 +1,81 @@
 //! Parallel passes over every listed pair once, adding to both particles,
 //! with results that do not depend on the thread count.
 //!
-//! The particles are split into an even number of index segments, each at
-//! least the list's forward span long, so the partner of a pair taken from a
-//! particle lies in that particle's segment or the next one (cyclically). The
-//! even segments run in parallel, then the odd ones: the two segments one
-//! task writes are never written by another task of its phase. Each task
-//! walks its particles and their rows in order, so every per-particle value
-//! receives its terms in an order fixed by the list alone.
+//! The particles are split into index segments. A particle's forward
+//! partners lie within the list's forward span, so within its own segment
+//! and the next `m` (cyclically), where `m` is the span over the segment
+//! length, rounded up. A task takes one segment's particles and may write
+//! that segment and the `m` after it. The segments are coloured by their
+//! index modulo `m + 1`, and the colours run one after another, the tasks of
+//! one colour in parallel: two tasks of one colour never write the same
+//! value. Each task walks its particles and their rows in order, so every
+//! per-particle value receives its terms in an order fixed by the list alone.
+//! The layout (segment count and `m`) depends only on the particle count and
+//! the span, and is chosen to give each colour as many tasks as it can.
+//!
+//! A compact blob (a 3D spheroid with long interaction ranges) can have a
+//! forward span of half its particles: no colour then has two tasks. Such a
+//! pass splits the particles into [`LANES`] fixed blocks instead. Each block
+//! writes into a private buffer that covers what its particles reach, and the
+//! buffers are then absorbed into the values block by block, in block order.
+//! The buffers cost at most `LANES / 2 + 1` values per particle; the result
+//! is again fixed by the list alone.
+
+use std::ops::Range;
 
 use rayon::prelude::*;
 
-use crate::{CHUNK, VerletList};
+use crate::VerletList;
 
-/// The per-particle values one task may write: those of its own segment and
-/// of the next one.
+/// The shortest segment worth a task of its own.
+const MIN_SEGMENT: usize = 256;
+
+/// The most colours a pass is split into.
+const MAX_COLOURS: usize = 16;
+
+/// The fixed number of blocks of a pass through private buffers.
+pub const LANES: usize = 8;
+
+/// The fewest particles per block worth a pass through private buffers.
+const MIN_BLOCK: usize = 64;
+
+/// A per-particle value that can take in another one holding further terms
+/// of its sums (how private buffers are folded back).
+pub trait Absorb {
+    /// Adds the terms `other` holds to `self`.
+    fn absorb(&mut self, other: &Self);
+}
+
+impl Absorb for u32 {
+    fn absorb(&mut self, other: &Self) {
+        *self += other;
+    }
+}
+
+/// The per-particle values one task may write: those from the start of its
+/// segment to the end of the segments it reaches, wrapping round to the
+/// first particles for the last segments.
 pub struct Window<'a, T> {
     start: usize,
-    own: &'a mut [T],
-    next_start: usize,
-    next: &'a mut [T],
+    ahead: &'a mut [T],
+    wrapped: &'a mut [T],
+    particles: Range<usize>,
 }
 
 impl<T> Window<'_, T> {
-    /// The value of particle `x`, which must be in this window's own segment
-    /// or the next one (a forward partner of one of its particles always is).
+    /// The value of particle `x`, which must be one this window reaches (a
+    /// forward partner of one of its particles always is).
     #[inline]
     pub fn at(&mut self, x: usize) -> &mut T {
-        if x.wrapping_sub(self.start) < self.own.len() {
-            &mut self.own[x - self.start]
-        } else {
-            &mut self.next[x - self.next_start]
-        }
+        if x >= self.start { &mut self.ahead[x - self.start] } else { &mut self.wrapped[x] }
     }
 }
 
 /// Calls `visit(i, window)` for every particle `i` of `list`, with a window
 /// holding `out[i]` and the values of all of `i`'s forward partners
 /// ([`VerletList::forward`]). Particles run in ascending order within a
-/// segment; segments run in parallel in two phases. `out` has one value per
-/// particle of the list.
+/// segment; segments run in parallel, colour by colour. `out` has one value
+/// per particle of the list.
 ///
 /// ```
 /// use tessera_core::Vector;
@@ -56,49 +92,116 @@ impl<T> Window<'_, T> {
 /// });
 /// assert_eq!((count[0], count[500], count[999]), (1, 2, 1));
 /// ```
-pub fn for_each_pair<T: Send>(list: &VerletList, out: &mut [T], visit: impl Fn(usize, &mut Window<T>) + Sync) {
+pub fn for_each_pair<T>(list: &VerletList, out: &mut [T], visit: impl Fn(usize, &mut Window<T>) + Sync)
+where
+    T: Absorb + Clone + Default + Send + Sync,
+{
     debug_assert_eq!(out.len(), list.len());
-    let bounds = segment_bounds(out.len(), list.forward_span());
-    for phase in 0..2.min(bounds.len() - 1) {
-        windows(out, &bounds, phase).into_par_iter().for_each(|mut window| {
-            for i in window.start..window.start + window.own.len() {
+    let layout = Layout::new(out.len(), list.forward_span());
+    if layout.segments() == 1 && out.len() >= LANES * MIN_BLOCK {
+        return through_buffers(list.forward_span(), out, visit);
+    }
+    for colour in 0..layout.colours() {
+        layout.windows(out, colour).into_par_iter().for_each(|mut window| {
+            for i in window.particles.clone() {
                 visit(i, &mut window);
             }
         });
     }
 }
 
-/// Boundaries of the segments: each at least `span` (and [`CHUNK`]) long,
-/// and an even number of them; one segment when there are too few particles
-/// for two.
-fn segment_bounds(n: usize, span: usize) -> Vec<usize> {
-    let mut segments = n / span.max(CHUNK);
-    if segments < 2 {
-        return vec![0, n];
-    }
-    segments -= segments % 2;
-    (0..=segments).map(|k| k * n / segments).collect()
+/// The pass of a compact blob: [`LANES`] blocks, each into a private buffer
+/// covering its particles and the span after them (cyclically), absorbed
+/// into `out` in block order.
+fn through_buffers<T>(span: usize, out: &mut [T], visit: impl Fn(usize, &mut Window<T>) + Sync)
+where
+    T: Absorb + Clone + Default + Send + Sync,
+{
+    let n = out.len();
+    let bounds: Vec<usize> = (0..=LANES).map(|k| k * n / LANES).collect();
+    let cover = |k: usize| (bounds[k + 1] - bounds[k] + span).min(n);
+    let buffers: Vec<Vec<T>> = (0..LANES)
+        .into_par_iter()
+        .map(|k| {
+            let start = bounds[k];
+            let mut buffer = vec![T::default(); cover(k)];
+            let split = (n - start).min(buffer.len());
+            let (ahead, wrapped) = buffer.split_at_mut(split);
+            let mut window = Window { start, ahead, wrapped, particles: start..bounds[k + 1] };
+            for i in window.particles.clone() {
+                visit(i, &mut window);
+            }
+            buffer
+        })
+        .collect();
+    out.par_chunks_mut(MIN_SEGMENT).enumerate().for_each(|(c, values)| {
+        for (offset, value) in values.iter_mut().enumerate() {
+            let x = c * MIN_SEGMENT + offset;
+            for (k, buffer) in buffers.iter().enumerate() {
+                let at = (x + n - bounds[k]) % n;
+                if at < buffer.len() {
+                    value.absorb(&buffer[at]);
+                }
+            }
+        }
+    });
 }
 
-/// The windows of one phase: segments `phase, phase + 2, ...`, each with the
-/// segment after it (the last odd segment wraps round to the first).
-fn windows<'a, T>(out: &'a mut [T], bounds: &[usize], phase: usize) -> Vec<Window<'a, T>> {
-    let segments = bounds.len() - 1;
-    let (first, mut rest) = out.split_at_mut(bounds[phase]);
-    let mut first = Some(first);
-    let mut found = Vec::with_capacity(segments / 2 + 1);
-    for k in (phase..segments).step_by(2) {
-        let (own, tail) = std::mem::take(&mut rest).split_at_mut(bounds[k + 1] - bounds[k]);
-        let (next_start, next) = if k + 1 < segments {
-            let (next, tail) = tail.split_at_mut(bounds[k + 2] - bounds[k + 1]);
-            rest = tail;
-            (bounds[k + 1], next)
-        } else {
-            (0, first.take().unwrap_or_default())
-        };
-        found.push(Window { start: bounds[k], own, next_start, next });
+/// Segment boundaries, and how many segments after its own a task reaches.
+#[derive(Debug, PartialEq)]
+struct Layout {
+    bounds: Vec<usize>,
+    reach: usize,
+}
+
+impl Layout {
+    /// The layout with the most tasks per colour (the fewest colours on a
+    /// tie): `reach + 1` colours, a segment count that is a multiple of it,
+    /// and segments at least `span / reach` and [`MIN_SEGMENT`] long. One
+    /// segment when no layout gives a colour two tasks.
+    fn new(n: usize, span: usize) -> Self {
+        let mut best = (1, 0, 0); // (tasks per colour, segments, reach)
+        for reach in 1..MAX_COLOURS {
+            let length = span.div_ceil(reach).max(MIN_SEGMENT);
+            let segments = n / length;
+            let segments = segments - segments % (reach + 1);
+            let tasks = segments / (reach + 1);
+            if tasks > best.0 {
+                best = (tasks, segments, reach);
+            }
+        }
+        match best {
+            (1, ..) => Self { bounds: vec![0, n], reach: 0 },
+            (_, segments, reach) => Self { bounds: (0..=segments).map(|k| k * n / segments).collect(), reach },
+        }
     }
-    found
+
+    fn segments(&self) -> usize {
+        self.bounds.len() - 1
+    }
+
+    fn colours(&self) -> usize {
+        (self.reach + 1).min(self.segments())
+    }
+
+    /// The windows of one colour: segments `colour, colour + reach + 1, ...`,
+    /// each reaching `reach` segments ahead (the last ones wrap round to the
+    /// first particles).
+    fn windows<'a, T>(&self, out: &'a mut [T], colour: usize) -> Vec<Window<'a, T>> {
+        let (segments, step) = (self.segments(), self.reach + 1);
+        let (head, mut rest) = out.split_at_mut(self.bounds[colour]);
+        let mut head = Some(head);
+        let mut found = Vec::with_capacity(segments / step + 1);
+        for k in (colour..segments).step_by(step) {
+            let end = self.bounds[(k + step).min(segments)];
+            let (ahead, tail) = std::mem::take(&mut rest).split_at_mut(end - self.bounds[k]);
+            rest = tail;
+            let wrapped = if k + step > segments { head.take().unwrap_or_default() } else { Default::default() };
+            let particles = self.bounds[k]..self.bounds[k + 1];
+            found.push(Window { start: self.bounds[k], ahead, wrapped, particles });
+        }
+        found
+    }
 }
 
 #[cfg(test)]
@@ -106,32 +209,59 @@ mod tests {
     use super::*;
 
     #[test]
-    fn segments_are_even_and_long_enough() {
-        assert_eq!(segment_bounds(10, 3), vec![0, 10]);
-        // 10000 / 2000 = 5 segments, made even: 4
-        let b = segment_bounds(10_000, 2000);
-        assert_eq!(b.len() - 1, 4);
-        assert!(b.windows(2).all(|w| w[1] - w[0] >= 2000));
-        // never shorter than a chunk: 10000 / 1024 = 9, made even: 8
-        assert_eq!(segment_bounds(10_000, 10).len() - 1, 8);
-        assert_eq!((b[0], *b.last().unwrap()), (0, 10_000));
+    fn layouts_give_each_colour_the_most_tasks() {
+        // too few particles for two tasks of a colour: one segment
+        assert_eq!(Layout::new(300, 10), Layout { bounds: vec![0, 300], reach: 0 });
+        // a short span: reach 1, segments of MIN_SEGMENT, an even count
+        let l = Layout::new(10_000, 100);
+        assert_eq!((l.reach, l.segments()), (1, 38));
+        // a span of a third of the particles (a compact 3D blob): a longer
+        // reach splits it into more tasks than two segments could
+        let l = Layout::new(15_000, 5_000);
+        assert!(l.segments() / (l.reach + 1) >= 2, "{l:?}");
+        for (n, span) in [(10_000, 100), (15_000, 5_000), (1_000_000, 5_000)] {
+            let l = Layout::new(n, span);
+            assert!(l.segments().is_multiple_of(l.reach + 1));
+            // the segments a task reaches ahead hold the whole span
+            let shortest = l.bounds.windows(2).map(|w| w[1] - w[0]).min().unwrap();
+            assert!(shortest * l.reach >= span && shortest >= MIN_SEGMENT, "{l:?}");
+        }
     }
 
     #[test]
-    fn windows_of_both_phases_cover_every_particle_once() {
-        let bounds = segment_bounds(6 * CHUNK + 5, CHUNK);
-        let mut out = vec![0usize; 6 * CHUNK + 5];
-        for phase in 0..2 {
-            for mut w in windows(&mut out, &bounds, phase) {
-                for i in w.start..w.start + w.own.len() {
+    fn a_compact_blob_goes_through_buffers_with_the_sums_of_a_serial_pass() {
+        use tessera_core::Vector;
+        // a dense 2D blob: every particle in range of every other, span n/2
+        let side = 48;
+        let x: Vec<Vector<2>> =
+            (0..side * side).map(|k| [(k % side) as f64 * 0.01, (k / side) as f64 * 0.01].into()).collect();
+        let list = VerletList::build(&x, 1.0, 0.0, |_, _| Some(1.0));
+        assert_eq!(Layout::new(x.len(), list.forward_span()).segments(), 1);
+        let mut count = vec![0u32; x.len()];
+        for_each_pair(&list, &mut count, |i, window| {
+            for &j in list.forward(i) {
+                *window.at(i) += 1;
+                *window.at(j as usize) += 1;
+            }
+        });
+        assert!(count.iter().all(|&c| c as usize == x.len() - 1));
+    }
+
+    #[test]
+    fn windows_of_all_colours_visit_every_particle_once_and_reach_far_enough() {
+        let n = 20 * MIN_SEGMENT + 5;
+        let l = Layout::new(n, 3 * MIN_SEGMENT);
+        assert!(l.reach >= 2);
+        let mut visits = vec![0usize; n];
+        for colour in 0..l.colours() {
+            for mut w in l.windows(&mut visits, colour) {
+                for i in w.particles.clone() {
                     *w.at(i) += 1;
+                    // the farthest forward partner the span allows, cyclically
+                    let _ = w.at((i + 3 * MIN_SEGMENT - 1) % n);
                 }
             }
         }
-        assert!(out.iter().all(|&c| c == 1));
-        // the last odd segment writes into the first
-        let mut last = windows(&mut out, &bounds, 1).pop().unwrap();
-        *last.at(0) = 7;
-        assert_eq!(out[0], 7);
+        assert!(visits.iter().all(|&c| c == 1));
     }
 }
