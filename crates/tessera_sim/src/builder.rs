@@ -180,6 +180,9 @@ pub struct SimBuilder<const D: usize, L: PairLaw = PaperLaw> {
     particles: Vec<ParticleSpec<D>>,
     walls: Vec<Wall<D>>,
     deferred: Vec<Deferred>,
+    /// Whether systems besides the engine's were added (pack then looks for
+    /// changed components every step).
+    user_systems: bool,
     rules: Vec<RuleRecord>,
     pub(crate) cell_sensing: Vec<RuleWhen>,
     /// Kinds and radii rules may create beyond the initial particles.
@@ -219,6 +222,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
             particles: Vec::new(),
             walls: Vec::new(),
             deferred: Vec::new(),
+            user_systems: false,
             rules: Vec::new(),
             cell_sensing: Vec::new(),
             expected: Vec::new(),
@@ -360,6 +364,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         self.deferred.push(Box::new(move |_, schedule| {
             schedule.add_systems(systems.in_set(set));
         }));
+        self.user_systems = true;
         self
     }
 
@@ -610,7 +615,12 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
                 .into());
             }
         }
-        world.insert_resource(Packed::<D> { first_step: true, boundary: self.boundary, ..Default::default() });
+        world.insert_resource(Packed::<D> {
+            first_step: true,
+            boundary: self.boundary,
+            watch_changes: self.user_systems,
+            ..Default::default()
+        });
         world.insert_resource(Neighbourhood::<D> {
             list: VerletList::default(),
             tracker: SkinTracker::new(skin),

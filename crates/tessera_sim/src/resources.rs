@@ -110,6 +110,13 @@ pub struct Packed<const D: usize> {
     pub drag_force: Vec<Vector<D>>,
     /// The layout changed (spawn, despawn, kind change): rebuild and re-sort.
     pub layout_dirty: bool,
+    /// Whether systems besides the engine's run in the step (rules, a user's
+    /// systems): then any step may change components, and pack looks for
+    /// changes every step.
+    pub watch_changes: bool,
+    /// Components may have been changed from outside the step (through
+    /// `Sim::world_mut`) since the last pack.
+    pub touched: bool,
     /// The next step is the first of the run.
     pub first_step: bool,
     /// Open space or a periodic box (fixed when the simulation is built).

@@ -296,8 +296,10 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         &self.world
     }
 
-    /// The ECS world, mutable (change components between steps).
+    /// The ECS world, mutable (change components between steps; the next
+    /// step packs what changed).
     pub fn world_mut(&mut self) -> &mut World {
+        self.world.resource_mut::<Packed<D>>().touched = true;
         &mut self.world
     }
 

@@ -212,7 +212,9 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
             world.despawn(e);
         }
         let boundary = world.resource::<Packed<D>>().boundary;
-        let mut packed = Packed::<D> { first_step: state.first_step, boundary, ..Default::default() };
+        let watch_changes = world.resource::<Packed<D>>().watch_changes;
+        let mut packed =
+            Packed::<D> { first_step: state.first_step, boundary, watch_changes, touched: true, ..Default::default() };
         for (slot, p) in state.particles.iter().enumerate() {
             let spec = ParticleSpec {
                 kind: KindId(p.kind),

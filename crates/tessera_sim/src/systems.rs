@@ -91,9 +91,11 @@ pub(crate) fn pack<const D: usize>(
             slot.0 = n as u32;
         }
         packed.layout_dirty = true;
-    } else {
+    } else if packed.watch_changes || std::mem::take(&mut packed.touched) {
         // only what changed since the last pack: writeback bypasses change
-        // detection, so these are the changes of rules, edits and users
+        // detection, so these are the changes of rules, edits and users (a
+        // scene with neither has nothing to look for: the scans of change
+        // ticks are skipped)
         for ((kind, cell), slot) in queries.p1().iter() {
             let s = slot.0 as usize;
             // a kind change alters pair ranges: the neighbour list must be rebuilt
