@@ -5,6 +5,7 @@
 //! every neighbour-list rebuild).
 
 use bevy_ecs::{entity::Entity, resource::Resource};
+use rayon::prelude::*;
 use tessera_core::{Boundary, InstabilityError, KindRegistry, Real, Vector};
 use tessera_integrate::{Guard, Integrator, KindMotion};
 use tessera_mechanics::{
@@ -149,9 +150,9 @@ impl<const D: usize> Packed<D> {
 
     /// Reorders every buffer by `order` (new slot k holds old slot `order[k]`).
     pub(crate) fn permute(&mut self, order: &[u32]) {
-        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+        fn apply<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32]) {
             if v.len() == order.len() {
-                *v = order.iter().map(|&o| v[o as usize]).collect();
+                *v = order.par_iter().map(|&o| v[o as usize]).collect();
             }
         }
         apply(&mut self.entity, order);

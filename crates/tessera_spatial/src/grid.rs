@@ -2,6 +2,7 @@
 //! particles in open space, over the box itself (with wrap-around adjacency)
 //! in a periodic one.
 
+use rayon::prelude::*;
 use tessera_core::{Boundary, Real, Vector};
 
 /// Most cells per particle the grid allocates before it widens its cells
@@ -81,7 +82,7 @@ impl<const D: usize> CellGrid<D> {
         });
         let mut grid = Self { origin, inv_cell, dims, periodic, cell_start: Vec::new(), members: Vec::new() };
         let n_cells = dims.iter().product::<usize>();
-        let cells: Vec<usize> = positions.iter().map(|x| grid.linear(grid.cell_of(x))).collect();
+        let cells: Vec<usize> = positions.par_iter().map(|x| grid.linear(grid.cell_of(x))).collect();
         let mut start = vec![0u32; n_cells + 1];
         for &c in &cells {
             start[c + 1] += 1;
