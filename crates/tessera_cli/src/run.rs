@@ -504,7 +504,7 @@ fn run_in<const D: usize>(
 /// Runs a built simulation through the scene's phases, writing its outputs.
 #[allow(clippy::too_many_arguments)]
 fn drive<const D: usize>(
-    mut sim: &mut Sim<D, PaperLaw>,
+    sim: &mut Sim<D, PaperLaw>,
     plan: &Plan<D>,
     options: &RunOptions,
     scene: &Scene,
@@ -537,8 +537,8 @@ fn drive<const D: usize>(
     write_atomic(&provenance_path, serde_json::to_string_pretty(&provenance).unwrap_or_default().as_bytes())
         .map_err(|e| io(&provenance_path, e))?;
 
-    let walls = wall_infos(&sim, &plan);
-    let cells_header = cells_header(&sim);
+    let walls = wall_infos(sim, plan);
+    let cells_header = cells_header(sim);
     let mut out = Outputs {
         dir,
         metrics: Table::new(METRICS_HEADER),
@@ -579,15 +579,15 @@ fn drive<const D: usize>(
         resumed_mid_phase = true;
         tracing::info!(step = cp.state.step, "resumed from checkpoint");
     } else {
-        measure(&mut sim, &walls, &plan.phases[0].name).record(&mut out);
+        measure(sim, &walls, &plan.phases[0].name).record(&mut out);
         if plan.frames.is_some() {
-            write_frame(&mut sim, &mut out)?;
+            write_frame(sim, &mut out)?;
         }
     }
 
     let dt = sim.dt();
     let expected: u64 =
-        expected_steps(&plan, &scene_walls(&sim, scene), dt).iter().fold(0u64, |a, &b| a.saturating_add(b));
+        expected_steps(plan, &scene_walls(sim, scene), dt).iter().fold(0u64, |a, &b| a.saturating_add(b));
     let bar = progress_bar(options.progress, expected, sim.clock().step);
     let mut failure: Option<SimError> = None;
     let (mut last_log, first_step) = (Instant::now(), sim.clock().step);
@@ -618,7 +618,7 @@ fn drive<const D: usize>(
                 break "time";
             }
             if let Some(c) = &phase.stop.compression
-                && travel(&sim, &walls[c.wall], c.wall) >= c.strain * c.reference_length
+                && travel(sim, &walls[c.wall], c.wall) >= c.strain * c.reference_length
             {
                 break "compression";
             }
@@ -633,21 +633,21 @@ fn drive<const D: usize>(
             }
             let clock = sim.clock();
             if plan.metrics.due(clock.step, before, clock.time) {
-                measure(&mut sim, &walls, &phase.name).record(&mut out);
+                measure(sim, &walls, &phase.name).record(&mut out);
             }
             if plan.frames.is_some_and(|f| f.due(clock.step, before, clock.time)) {
-                write_frame(&mut sim, &mut out)?;
+                write_frame(sim, &mut out)?;
             }
             if plan.images.is_some_and(|f| f.due(clock.step, before, clock.time)) {
                 let path = dir.join(format!("images/{:06}.png", out.images));
-                write_picture(&mut sim, &plan, &path)?;
+                write_picture(sim, plan, &path)?;
                 out.images += 1;
             }
             if plan.checkpoint.is_some_and(|f: Interval| f.due(clock.step, before, clock.time)) {
                 let wall = previous_wall_time + started.elapsed().as_secs_f64();
                 write_checkpoint(
-                    &sim,
-                    &scene_value,
+                    sim,
+                    scene_value,
                     (phase_index, phase_start_step, phase_start_time),
                     &phase_log,
                     &mut out,
@@ -674,11 +674,11 @@ fn drive<const D: usize>(
             }
         };
         if plan.images_at_phase_ends {
-            write_picture(&mut sim, &plan, &dir.join(format!("images/{}.png", phase.name)))?;
+            write_picture(sim, plan, &dir.join(format!("images/{}.png", phase.name)))?;
         }
         let clock = sim.clock();
         let at_end: serde_json::Map<String, Value> =
-            measure(&mut sim, &walls, &phase.name).named.into_iter().map(|(k, v)| (k, json!(v))).collect();
+            measure(sim, &walls, &phase.name).named.into_iter().map(|(k, v)| (k, json!(v))).collect();
         phase_log.push(json!({
             "name": phase.name,
             "end_step": clock.step,
@@ -696,8 +696,8 @@ fn drive<const D: usize>(
         // an unstable state is never checkpointed; a finished run's checkpoint
         // resumes into the same ending
         write_checkpoint(
-            &sim,
-            &scene_value,
+            sim,
+            scene_value,
             (phase_index, phase_start_step, phase_start_time),
             &phase_log,
             &mut out,
@@ -706,15 +706,15 @@ fn drive<const D: usize>(
     }
     // the final state (the last good one when the run went unstable)
     let last_phase = plan.phases.get(phase_index.min(plan.phases.len() - 1)).map_or("", |p| p.name.as_str());
-    let last = measure(&mut sim, &walls, last_phase);
+    let last = measure(sim, &walls, last_phase);
     let finals = last.named.clone();
     if out.metrics.rows().last().is_none_or(|r| r[1] != clock.step.to_string()) {
         last.record(&mut out);
     }
     if plan.frames.is_some() && out.frames.last().is_none_or(|f| f.0 != clock.time) {
-        write_frame(&mut sim, &mut out)?;
+        write_frame(sim, &mut out)?;
     }
-    write_picture(&mut sim, &plan, &dir.join("final.png"))?;
+    write_picture(sim, plan, &dir.join("final.png"))?;
     write_force_plots(&out, dir)?;
     out.flush()?;
 
@@ -726,7 +726,7 @@ fn drive<const D: usize>(
         "done"
     };
     let mut by_kind = BTreeMap::new();
-    let frame = observe::frame(&mut sim);
+    let frame = observe::frame(sim);
     for k in &frame.kind {
         *by_kind.entry(sim.kinds().name(tessera_core::KindId(*k as u16)).to_string()).or_insert(0u64) += 1;
     }
