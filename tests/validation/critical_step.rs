@@ -119,3 +119,41 @@ fn estimate_brackets_the_bisected_limit() {
     bisection::<2>();
     bisection::<3>();
 }
+
+/// The adaptive step: dt = safety x the configuration estimate with every
+/// listed overlap deepened by the skin. Two equal undamped Hertz particles
+/// overlapping by `alpha0`: each particle's Gershgorin bound is `2k/m`, so the
+/// step is the pair's exact limit `sqrt(2m/k)` with `k = 1.5 k^r sqrt(R*)
+/// sqrt(alpha0 + skin)` (1e-12). Below the overlap cap the automatic step
+/// assumes, the adaptive step is longer by `((cap R) / (alpha0 + skin))^(1/4)`.
+#[test]
+fn adaptive_step_follows_the_contacts_with_the_skin_as_margin() {
+    let a = kind("A", |k| {
+        k.attraction_stiffness = 0.0;
+        k.attraction_force = 0.0;
+        k.drag = 0.0;
+        k.medium_drag = 0.0;
+    });
+    let (r, m, skin) = (a.radius, a.mass, 0.01e-6);
+    let pair = |alpha0: f64, step: TimeStep| {
+        let mut builder = SimBuilder::<2>::new()
+            .kinds(registry(vec![a.clone()]))
+            .interactions(InteractionSpec { pairs: Vec::new() }.with_pair("A", "A"))
+            .skin(skin)
+            .time_step(TimeStepPolicy { step, ..TimeStepPolicy::default() })
+            .threads(1);
+        builder.add_particle(ParticleSpec::new(KindId(0), Vector::zeros()));
+        builder.add_particle(ParticleSpec::new(KindId(0), Vector::<2>::new(2.0 * r - alpha0, 0.0)));
+        builder.build().unwrap().dt()
+    };
+    let kr = 4.0 / 3.0 / (2.0 * a.compliance());
+    let limit = |alpha: f64| (2.0 * m / (1.5 * kr * (0.5 * r).sqrt() * alpha.sqrt())).sqrt();
+    for alpha0 in [0.005e-6, 0.02e-6] {
+        let adaptive = pair(alpha0, TimeStep::Adaptive { safety: 1.0 });
+        assert!(relative(adaptive, limit(alpha0 + skin)) < 1e-12, "{adaptive} vs {}", limit(alpha0 + skin));
+        let auto = pair(alpha0, TimeStep::Auto { safety: 1.0 });
+        let cap = TimeStepPolicy::default().overlap_cap * r;
+        let longer = (cap / (alpha0 + skin)).powf(0.25);
+        assert!(relative(adaptive / auto, longer) < 1e-12, "{} vs {longer}", adaptive / auto);
+    }
+}

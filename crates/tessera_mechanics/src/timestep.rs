@@ -136,6 +136,12 @@ pub struct SceneExtent<'a, const D: usize> {
     pub walls: &'a [Wall<D>],
     /// The overlap cap: the largest overlap assumed, as a fraction of the smaller radius.
     pub overlap_cap: Real,
+    /// For the configuration estimate: how much deeper every overlap may get
+    /// before the estimate is made again, m. Zero checks the configuration
+    /// as it is; the adaptive step passes the neighbour skin, the most two
+    /// particles (or a particle and a wall it is listed against) can close in
+    /// before the list is rebuilt.
+    pub overlap_margin: Real,
 }
 
 /// The pair-type estimate: the smallest critical step over every interacting pair
@@ -194,7 +200,8 @@ pub fn pair_type_critical_step<L: PairLaw, const D: usize>(
 }
 
 /// The configuration estimate: for each mobile particle, Gershgorin bounds on the
-/// mass-normalised stiffness (tangent stiffness at the current overlaps) and drag
+/// mass-normalised stiffness (tangent stiffness at the current overlaps, each
+/// deepened by `scene.overlap_margin`) and drag
 /// matrices, combined through [`lagged_damping_limit`] (inertial) or `2 / lambda`
 /// (overdamped). Deterministic on any thread count.
 pub fn configuration_critical_step<L: PairLaw, const D: usize>(
@@ -302,7 +309,7 @@ fn pair_contacts<L: PairLaw, const D: usize>(
         let other = scene.inertia[kj];
         let rj = p.radius[j];
         let (_, r) = direction(p.boundary.separation(p.position[j] - p.position[i]), p.id[i], p.id[j]);
-        let alpha = ri + rj - r;
+        let alpha = ri + rj - r + scene.overlap_margin;
         let r_star = equivalent_radius(ri, rj);
         if me.mobile() && alpha >= -law.range(c_ij) {
             window.at(i).add(law.max_stiffness(c_ij, alpha, r_star), couplings[ki * kinds + kj], j);
@@ -335,7 +342,7 @@ fn particle_critical_step<L: PairLaw, const D: usize>(
         let Some(c) = table.get_packed(p.kind[i], wall.kind.0, Relation::OtherCell) else {
             continue;
         };
-        let alpha = ri - wall.signed_distance(&p.position[i], t);
+        let alpha = ri - wall.signed_distance(&p.position[i], t) + scene.overlap_margin;
         if alpha < -law.range(c) {
             continue;
         }

@@ -455,9 +455,19 @@ pub fn prepare_with<const D: usize>(scene: &Scene, rules: &RuleRegistry<D>) -> R
     };
     let ts = &numerics.time_step;
     let step = match ts.dt {
+        Some(dt) if ts.adaptive => {
+            return Err(err(
+                "numerics.time_step.adaptive",
+                true,
+                format!("cannot be combined with a fixed dt ({dt:e} s)"),
+            ));
+        }
         Some(dt) => TimeStep::Fixed { dt: positive("numerics.time_step.dt", dt)? },
-        None if ts.safety > 0.0 && ts.safety <= 1.0 => TimeStep::Auto { safety: ts.safety },
-        None => return Err(err("numerics.time_step.safety", ts.safety, "must lie in (0, 1]")),
+        None if !(ts.safety > 0.0 && ts.safety <= 1.0) => {
+            return Err(err("numerics.time_step.safety", ts.safety, "must lie in (0, 1]"));
+        }
+        None if ts.adaptive => TimeStep::Adaptive { safety: ts.safety },
+        None => TimeStep::Auto { safety: ts.safety },
     };
     positive("numerics.time_step.overlap_cap", ts.overlap_cap)?;
     positive("numerics.max_step_fraction", numerics.max_step_fraction)?;

@@ -622,6 +622,12 @@ pub struct TimeStepEntry {
     /// Whether the critical step is re-checked at every neighbour-list rebuild.
     #[serde(default = "yes")]
     pub recheck: bool,
+    /// An adaptive step: dt = safety x the critical step of the current
+    /// contacts, each overlap deepened by the neighbour skin, chosen again at
+    /// every neighbour-list rebuild (the overlap cap is then not used).
+    /// Cannot be combined with `dt`.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub adaptive: bool,
 }
 
 fn default_safety() -> f64 {
@@ -634,7 +640,7 @@ fn default_overlap_cap() -> f64 {
 
 impl Default for TimeStepEntry {
     fn default() -> Self {
-        Self { safety: default_safety(), dt: None, overlap_cap: default_overlap_cap(), recheck: true }
+        Self { safety: default_safety(), dt: None, overlap_cap: default_overlap_cap(), recheck: true, adaptive: false }
     }
 }
 

@@ -37,6 +37,16 @@ pub enum TimeStep {
         /// The safety factor, in (0, 1].
         safety: Real,
     },
+    /// `dt = safety * configuration estimate`, made again at every
+    /// neighbour-list rebuild, with every listed overlap deepened by the skin:
+    /// the most it can deepen before the next rebuild, so the step holds until
+    /// then. It follows the contacts instead of assuming the overlap cap.
+    /// When no listed pair can come into range before the next rebuild,
+    /// nothing constrains the step, and dt stays as it was.
+    Adaptive {
+        /// The safety factor, in (0, 1].
+        safety: Real,
+    },
     /// A fixed step, checked against the critical step.
     Fixed {
         /// The step, s.
@@ -502,7 +512,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         }
         let t = &self.time_step;
         match t.step {
-            TimeStep::Auto { safety } if !(safety > 0.0 && safety <= 1.0) => {
+            TimeStep::Auto { safety } | TimeStep::Adaptive { safety } if !(safety > 0.0 && safety <= 1.0) => {
                 return Err(ParameterError::new("time_step.safety", safety, "must lie in (0, 1]"));
             }
             TimeStep::Fixed { dt } if !(dt.is_finite() && dt > 0.0) => {
@@ -585,6 +595,10 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
             track_contact: self.track_contact,
             recheck_critical: self.time_step.recheck,
             allow_above_critical: self.time_step.allow_above_critical,
+            adaptive_safety: match self.time_step.step {
+                TimeStep::Adaptive { safety } => Some(safety),
+                _ => None,
+            },
         };
         for (n, p) in self.particles.iter().enumerate() {
             let radius = p.radius.unwrap_or(model.kinds.get(p.kind).radius);
@@ -600,6 +614,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
                 inertia: &model.inertia,
                 walls: &self.walls,
                 overlap_cap: settings.overlap_cap,
+                overlap_margin: 0.0,
             },
         );
         world.insert_resource(WallSet { reactions: Vec::new(), walls: self.walls });
@@ -665,9 +680,12 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
                 0.0,
             )
         };
-        let critical = pair_type.min(configuration);
+        let critical = match self.time_step.step {
+            TimeStep::Adaptive { .. } => configuration,
+            _ => pair_type.min(configuration),
+        };
         let dt = match self.time_step.step {
-            TimeStep::Auto { safety } => {
+            TimeStep::Auto { safety } | TimeStep::Adaptive { safety } => {
                 if !critical.dt.is_finite() {
                     return Err(BuildError::Unconstrained);
                 }

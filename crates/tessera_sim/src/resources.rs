@@ -53,6 +53,9 @@ pub struct Settings {
     pub recheck_critical: bool,
     /// Whether a step above the critical step is allowed (stability studies only).
     pub allow_above_critical: bool,
+    /// The safety factor of an adaptive step (`TimeStep::Adaptive`): dt is
+    /// chosen again at every neighbour-list rebuild. `None`: dt stays as built.
+    pub adaptive_safety: Option<Real>,
 }
 
 impl Settings {

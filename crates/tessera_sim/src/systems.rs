@@ -125,13 +125,14 @@ pub(crate) fn pack<const D: usize>(
 }
 
 /// Rebuilds the neighbour list (re-sorting the buffers spatially) when the skin
-/// criterion or a layout change asks for it, and re-checks the critical step.
+/// criterion or a layout change asks for it, and re-checks the critical step
+/// (or, with an adaptive step, chooses dt again).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn neighbours<L: PairLaw, const D: usize>(
     mut packed: ResMut<Packed<D>>,
     mut hood: ResMut<Neighbourhood<D>>,
     model: Res<Model<L>>,
-    settings: Res<Settings>,
+    mut settings: ResMut<Settings>,
     walls: Res<WallSet<D>>,
     clock: Res<Clock>,
     mut halt: ResMut<Halt>,
@@ -144,7 +145,12 @@ pub(crate) fn neighbours<L: PairLaw, const D: usize>(
         return;
     }
     rebuild(&mut packed, &mut hood, &model, &settings, &mut slots);
-    if settings.recheck_critical && !settings.allow_above_critical {
+    if let Some(safety) = settings.adaptive_safety {
+        let critical = configuration_step(&packed, &hood.list, &model, &settings, &walls, clock.time);
+        if critical.dt.is_finite() {
+            settings.dt = safety * critical.dt;
+        }
+    } else if settings.recheck_critical && !settings.allow_above_critical {
         let critical = configuration_step(&packed, &hood.list, &model, &settings, &walls, clock.time);
         if settings.dt > critical.dt {
             halt.0 = Some(time_step_error(&packed, &clock, &settings, &critical));
@@ -233,6 +239,8 @@ pub(crate) fn configuration_step<L: PairLaw, const D: usize>(
         inertia: &model.inertia,
         walls: &walls.walls,
         overlap_cap: settings.overlap_cap,
+        // an adaptive step must hold until the next rebuild
+        overlap_margin: if settings.adaptive_safety.is_some() { settings.skin } else { 0.0 },
     };
     configuration_critical_step(&model.law, &model.table, settings.dynamics(), &packed.view(), list, &scene, time)
 }
