@@ -52,7 +52,12 @@ fn report<const D: usize>(scene: &Scene) -> Result<String, CliError> {
     let _ = writeln!(out, "rules: {}", if rules.is_empty() { "none".into() } else { rules.join("; ") });
     let dt = sim.dt();
     let _ = writeln!(out, "critical dt: {:.4e} s (set by {})", sim.critical_step().dt, sim.critical_step_source());
-    let _ = writeln!(out, "chosen dt:   {dt:.4e} s");
+    let adaptive = if scene.numerics.time_step.adaptive {
+        " (adaptive: chosen again at every neighbour-list rebuild; on the round cell 1.3% shorter than the automatic step, docs/accuracy.md)"
+    } else {
+        ""
+    };
+    let _ = writeln!(out, "chosen dt:   {dt:.4e} s{adaptive}");
     let _ = writeln!(out, "{}", accuracy_line(scene.numerics.mass_scale, scene.numerics.time_step.safety));
     let steps = expected_steps(&plan, sim.walls(), dt);
     let mut total = 0u64;
@@ -109,6 +114,19 @@ mod tests {
             let steps: f64 = line.split_whitespace().nth(3).unwrap().parse().unwrap();
             assert!((steps / 151_200.0 - 1.0).abs() < 1e-3, "{line}");
         }
+    }
+
+    #[test]
+    fn an_adaptive_step_says_so_beside_the_step() {
+        let scene =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenes/round_cell_compression.json");
+        let chosen = |sets: &[String]| {
+            let report = check(&scene, sets, None).unwrap();
+            report.lines().find(|l| l.starts_with("chosen dt:")).unwrap().to_string()
+        };
+        assert!(!chosen(&[]).contains("adaptive"));
+        let adaptive = chosen(&["numerics.time_step.adaptive=true".to_string()]);
+        assert!(adaptive.contains("adaptive: chosen again at every neighbour-list rebuild"), "{adaptive}");
     }
 
     #[test]
