@@ -209,11 +209,7 @@ fn forward_pass<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: boo
             add_side::<D, DRAG, CONTACT>(window.at(j), -(axis * (f * scale)), f, alpha, &p.velocity[i]);
         }
     }
-    let sum = window.at(i);
-    sum.force += mine.force;
-    sum.velocity_sum += mine.velocity_sum;
-    sum.neighbours += mine.neighbours;
-    sum.contact += mine.contact;
+    window.at(i).absorb(&mine);
 }
 
 /// Adds one pair's force `push` (of magnitude `f` along the line of centres)

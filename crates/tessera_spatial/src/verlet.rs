@@ -40,7 +40,7 @@ pub struct VerletList {
     /// Per particle, where its neighbours end in its block.
     ends: Vec<u32>,
     /// One more than the largest cyclic index gap of a forward pair (see
-    /// [`Self::forward_neighbours`]).
+    /// [`Self::forward`]).
     forward_span: usize,
     /// Both sides of every pair, made on first request.
     full: OnceLock<FullNeighbours>,
