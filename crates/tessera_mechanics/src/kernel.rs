@@ -9,7 +9,9 @@
 //!
 //! One loop is compiled per law and per combination of the `DRAG` and `CONTACT`
 //! switches, so a scene without drag or without contact-force output pays nothing
-//! for them.
+//! for them. A scene whose pairs all share one set of coefficients reads no
+//! partner's kind or cell, and in a periodic box only the rows near a face
+//! take periodic images.
 
 use rayon::prelude::*;
 use tessera_core::{Boundary, Real, Vector, boundary::near_image};
@@ -122,26 +124,91 @@ pub fn pair_forces<L: PairLaw, const D: usize>(
     }
     let (law, table) = (model.law, model.table);
     // one monomorphised loop per combination: a scene pays only for what it uses
-    match (model.drag, model.contact, p.boundary.is_periodic()) {
-        (false, false, false) => gather::<L, D, false, false, false>(law, table, p, list, out),
-        (true, false, false) => gather::<L, D, true, false, false>(law, table, p, list, out),
-        (false, true, false) => gather::<L, D, false, true, false>(law, table, p, list, out),
-        (true, true, false) => gather::<L, D, true, true, false>(law, table, p, list, out),
-        (false, false, true) => gather::<L, D, false, false, true>(law, table, p, list, out),
-        (true, false, true) => gather::<L, D, true, false, true>(law, table, p, list, out),
-        (false, true, true) => gather::<L, D, false, true, true>(law, table, p, list, out),
-        (true, true, true) => gather::<L, D, true, true, true>(law, table, p, list, out),
+    match (model.drag, model.contact) {
+        (false, false) => gather::<L, D, false, false>(law, table, p, list, out),
+        (true, false) => gather::<L, D, true, false>(law, table, p, list, out),
+        (false, true) => gather::<L, D, false, true>(law, table, p, list, out),
+        (true, true) => gather::<L, D, true, true>(law, table, p, list, out),
     }
 }
 
-fn gather<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool, const PERIODIC: bool>(
+fn gather<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool>(
     law: &L,
     table: &InteractionTable<L>,
     p: &PackedParticles<D>,
     list: &VerletList,
     out: &mut [PairSum<D>],
 ) {
-    for_each_pair(list, out, |i, window| forward_pass::<L, D, DRAG, CONTACT, PERIODIC>(law, table, p, list, i, window));
+    match table.uniform() {
+        Some(c) => {
+            for_each_pair(list, out, |i, window| row::<L, D, DRAG, CONTACT>(law, &Uniform(c), p, list, i, window))
+        }
+        None => {
+            for_each_pair(list, out, |i, window| row::<L, D, DRAG, CONTACT>(law, &Lookup(table), p, list, i, window))
+        }
+    }
+}
+
+/// The forward pass of particle `i`, taking periodic images only where `i`
+/// lies near a face of a periodic box ([`VerletList::image_margin`]).
+#[inline]
+fn row<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool>(
+    law: &L,
+    coefficients: &impl PairCoefficients<L::Coefficients>,
+    p: &PackedParticles<D>,
+    list: &VerletList,
+    i: usize,
+    window: &mut Window<PairSum<D>>,
+) {
+    let near_face = match p.boundary {
+        Boundary::Periodic { origin, lengths } => {
+            let (x, margin) = (p.position[i] - origin, list.image_margin());
+            (0..D).any(|k| x[k] < margin || x[k] > lengths[k] - margin)
+        }
+        Boundary::Open => false,
+    };
+    if near_face {
+        forward_pass::<L, D, DRAG, CONTACT, true>(law, coefficients, p, list, i, window)
+    } else {
+        forward_pass::<L, D, DRAG, CONTACT, false>(law, coefficients, p, list, i, window)
+    }
+}
+
+/// Where a pair's coefficients come from: the law's table by kinds and
+/// relation, or one set shared by every pair, which reads no partner's kind
+/// or cell.
+trait PairCoefficients<C> {
+    /// The coefficients for the force on `i` (kind `ki`, cell `ci`) from `j`,
+    /// for the force on `j` from `i`, and whether the two are equal; `None`
+    /// when the pair does not interact.
+    fn pair(&self, kind: &[u16], cell: &[u64], ki: u16, ci: u64, j: usize) -> Option<(&C, &C, bool)>;
+}
+
+/// Coefficients by kinds and relation, from the table.
+struct Lookup<'a, L: PairLaw>(&'a InteractionTable<L>);
+
+impl<L: PairLaw> PairCoefficients<L::Coefficients> for Lookup<'_, L> {
+    #[inline]
+    fn pair(
+        &self,
+        kind: &[u16],
+        cell: &[u64],
+        ki: u16,
+        ci: u64,
+        j: usize,
+    ) -> Option<(&L::Coefficients, &L::Coefficients, bool)> {
+        self.0.pair_packed(ki, kind[j], Relation::of(ci, cell[j]))
+    }
+}
+
+/// The one set of coefficients of a scene whose pairs all share it.
+struct Uniform<'a, C>(&'a C);
+
+impl<C> PairCoefficients<C> for Uniform<'_, C> {
+    #[inline]
+    fn pair(&self, _: &[u16], _: &[u64], _: u16, _: u64, _: usize) -> Option<(&C, &C, bool)> {
+        Some((self.0, self.0, true))
+    }
 }
 
 /// Adds the forces of every forward pair of particle `i` to both particles
@@ -149,9 +216,9 @@ fn gather<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool, con
 /// coefficients), and the drag neighbourhood of eqs 8 and 11 to each side
 /// whose influence range the pair is within.
 #[inline]
-fn forward_pass<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool, const PERIODIC: bool>(
+fn forward_pass<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool, const IMAGE: bool>(
     law: &L,
-    table: &InteractionTable<L>,
+    coefficients: &impl PairCoefficients<L::Coefficients>,
     p: &PackedParticles<D>,
     list: &VerletList,
     i: usize,
@@ -168,11 +235,11 @@ fn forward_pass<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: boo
     };
     for &j in list.forward(i) {
         let j = j as usize;
-        let Some((c_ij, c_ji, mirrored)) = table.pair_packed(ki, p.kind[j], Relation::of(ci, p.cell[j])) else {
+        let Some((c_ij, c_ji, mirrored)) = coefficients.pair(p.kind, p.cell, ki, ci, j) else {
             continue;
         };
         let rj = p.radius[j];
-        let d = if PERIODIC { near_image(p.position[j] - xi, &lengths) } else { p.position[j] - xi };
+        let d = if IMAGE { near_image(p.position[j] - xi, &lengths) } else { p.position[j] - xi };
         let contact = ri + rj;
         let reach_ij = contact + law.range(c_ij);
         let reach_ji = if mirrored { reach_ij } else { contact + law.range(c_ji) };
@@ -246,6 +313,64 @@ pub fn relative_drag<const D: usize>(beta: Real, velocity: &Vector<D>, sum: &Pai
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{InteractionSpec, PaperLaw};
+    use tessera_core::{CellId, KindRegistry};
+
+    /// A periodic box of 400 C particles on a jittered lattice, touching and
+    /// within each other's influence radius, some near every face.
+    fn periodic_box() -> (InteractionTable<PaperLaw>, Vec<Vector<2>>, Real, Boundary<2>) {
+        let paper = KindRegistry::paper();
+        let mut kinds = KindRegistry::empty();
+        let c = paper.get(paper.id("C").unwrap()).clone();
+        let radius = c.radius;
+        kinds.register(c).unwrap();
+        let table = InteractionTable::build(&PaperLaw::default(), &kinds, &InteractionSpec::all_pairs(&["C"])).unwrap();
+        let spacing = 1.8 * radius;
+        let side = 20;
+        let x: Vec<Vector<2>> = (0..side * side)
+            .map(|k| {
+                let (a, b) = ((k % side) as Real, (k / side) as Real);
+                // a fixed, irregular jitter of a tenth of the spacing
+                let jitter = 0.1 * spacing * ((k * 7919 % 101) as Real / 101.0 - 0.5);
+                Vector::<2>::new((a + 0.5) * spacing + jitter, (b + 0.5) * spacing - jitter)
+            })
+            .collect();
+        let lengths = Vector::<2>::repeat(side as Real * spacing);
+        (table, x, radius, Boundary::Periodic { origin: Vector::<2>::zeros(), lengths })
+    }
+
+    #[test]
+    fn uniform_coefficients_and_rows_without_images_give_the_same_bits() {
+        let (table, x, radius, boundary) = periodic_box();
+        assert!(table.uniform().is_some(), "one kind: every pair shares its coefficients");
+        let reach = 2.0 * radius + table.max_range();
+        let skin = 0.3 * radius;
+        let list = VerletList::build_in(&x, reach, skin, &boundary, |_, _| Some(reach));
+        let n = x.len();
+        let v = vec![Vector::<2>::zeros(); n];
+        let r = vec![radius; n];
+        let kind = vec![0u16; n];
+        let cell = vec![CellId::NONE_PACKED; n];
+        let id: Vec<u64> = (0..n as u64).collect();
+        let p = PackedParticles { position: &x, velocity: &v, radius: &r, kind: &kind, cell: &cell, id: &id, boundary };
+        let law = PaperLaw::default();
+        let model = ForceModel { law: &law, table: &table, beta: &[0.0], drag: true, contact: true };
+        let mut fast = Vec::new();
+        pair_forces(&model, &p, &list, &mut fast);
+        // the general path: coefficients looked up per pair, every row imaged
+        let mut general = vec![PairSum::default(); n];
+        for_each_pair(&list, &mut general, |i, window| {
+            forward_pass::<PaperLaw, 2, true, true, true>(&law, &Lookup(&table), &p, &list, i, window)
+        });
+        assert_eq!(fast, general);
+        // the box is small enough that rows near its faces take images, and
+        // large enough that others do not
+        let margin = list.image_margin();
+        let near = x.iter().filter(|x| x.iter().any(|&c| c < margin || c > 20.0 * 1.8 * radius - margin)).count();
+        assert!(near > 0 && near < n, "{near} of {n} rows near a face");
+        // and pairs across the faces do act
+        assert!(fast.iter().all(|s| s.neighbours >= 4), "every particle has its lattice neighbours");
+    }
 
     #[test]
     fn coincident_particles_get_opposite_axes() {

@@ -140,6 +140,9 @@ pub struct InteractionTable<L: PairLaw> {
     /// Largest range (over relations and directions) per unordered kind pair.
     pair_range: Vec<Option<Real>>,
     max_range: Real,
+    /// The coefficients every pair shares, when every kind pair in every
+    /// relation interacts through the same ones (a one-material scene).
+    uniform: Option<L::Coefficients>,
 }
 
 impl<L: PairLaw> InteractionTable<L> {
@@ -211,7 +214,11 @@ impl<L: PairLaw> InteractionTable<L> {
                 entries[index].is_some() && entries[index] == entries[reverse]
             })
             .collect();
-        Ok(Self { kinds: n, entries, mirrored, pair_range, max_range })
+        let uniform = match entries.first() {
+            Some(Some(first)) if entries.iter().all(|e| e.as_ref() == Some(first)) => Some(*first),
+            _ => None,
+        };
+        Ok(Self { kinds: n, entries, mirrored, pair_range, max_range, uniform })
     }
 
     #[inline]
@@ -251,6 +258,22 @@ impl<L: PairLaw> InteractionTable<L> {
         }
     }
 
+    /// The coefficients of every pair, when all kinds in both relations share
+    /// them: the force pass then needs neither kind nor cell of a partner.
+    ///
+    /// ```
+    /// use tessera_core::KindRegistry;
+    /// use tessera_mechanics::{InteractionSpec, InteractionTable, PaperLaw};
+    /// let kinds = KindRegistry::paper();
+    /// let law = PaperLaw::default();
+    /// // Table 1 leaves pairs blank and mixes kinds: no uniform coefficients
+    /// assert!(InteractionTable::build(&law, &kinds, &InteractionSpec::paper()).unwrap().uniform().is_none());
+    /// ```
+    #[inline]
+    pub fn uniform(&self) -> Option<&L::Coefficients> {
+        self.uniform.as_ref()
+    }
+
     /// The largest gap beyond contact at which kinds `i` and `j` interact in any
     /// relation or direction; `None` for a blank pair.
     #[inline]
@@ -273,6 +296,26 @@ impl<L: PairLaw> InteractionTable<L> {
 mod tests {
     use super::*;
     use crate::{PaperLaw, PaperOverride};
+    use tessera_core::KindParams;
+
+    #[test]
+    fn one_kind_shares_its_coefficients_and_two_kinds_do_not() {
+        let paper = KindRegistry::paper();
+        let c = paper.get(paper.id("C").unwrap()).clone();
+        let law = PaperLaw::default();
+        let mut one = KindRegistry::empty();
+        let a = one.register(KindParams { name: "A".into(), ..c.clone() }).unwrap();
+        let table = InteractionTable::build(&law, &one, &InteractionSpec::all_pairs(&["A"])).unwrap();
+        assert_eq!(table.uniform(), table.get(a, a, Relation::OtherCell));
+        // two kinds of one material differ: F^a acts within a kind only (eq 1)
+        let mut two = one.clone();
+        two.register(KindParams { name: "B".into(), ..c }).unwrap();
+        let both = InteractionTable::build(&law, &two, &InteractionSpec::all_pairs(&["A", "B"])).unwrap();
+        assert!(both.uniform().is_none());
+        // and a kind left without partners is a blank pair
+        let blank = InteractionTable::build(&law, &two, &InteractionSpec::all_pairs(&["A"])).unwrap();
+        assert!(blank.uniform().is_none());
+    }
 
     #[test]
     fn table1_is_symmetric_and_blank_where_the_paper_is() {

@@ -139,6 +139,11 @@ impl<const D: usize> CellGrid<D> {
         c.iter().zip(&self.dims).fold(0, |index, (&c, &n)| index * n + c)
     }
 
+    /// The longest side of a cell, m: at least the `cell_size` asked for.
+    pub fn largest_side(&self) -> Real {
+        self.inv_cell.iter().map(|&inv| 1.0 / inv).fold(0.0, Real::max)
+    }
+
     /// Number of cells along each axis.
     pub fn dims(&self) -> [usize; D] {
         self.dims

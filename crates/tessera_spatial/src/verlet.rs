@@ -42,6 +42,9 @@ pub struct VerletList {
     /// One more than the largest cyclic index gap of a forward pair (see
     /// [`Self::forward`]).
     forward_span: usize,
+    /// How far inside every face of a periodic box a particle needs no image
+    /// for its listed separations (see [`Self::image_margin`]).
+    image_margin: Real,
     /// Both sides of every pair, made on first request.
     full: OnceLock<FullNeighbours>,
 }
@@ -120,7 +123,10 @@ impl VerletList {
             blocks.push(found);
             forward_span = forward_span.max(span);
         }
-        Self { blocks, ends, forward_span, full: OnceLock::new() }
+        // a listed pair is at most a cell side apart when listed, and each
+        // particle moves less than half the skin before the next rebuild
+        let image_margin = grid.largest_side() + skin;
+        Self { blocks, ends, forward_span, image_margin, full: OnceLock::new() }
     }
 
     /// The number of directed (i, j) entries [`Self::build_in`] would list,
@@ -184,6 +190,24 @@ impl VerletList {
     /// (mod n), so passes over index windows of that width never collide.
     pub fn forward_span(&self) -> usize {
         self.forward_span
+    }
+
+    /// In a periodic box whose positions were wrapped into the box when the
+    /// list was built: a particle at least this far inside every face has no
+    /// listed partner across a face until the next rebuild, so its
+    /// separations are plain differences, with no image to take. Partners
+    /// are listed at most one grid cell side apart, and the skin criterion
+    /// lets no particle move half the skin before the list is rebuilt.
+    ///
+    /// ```
+    /// use tessera_core::Vector;
+    /// use tessera_spatial::VerletList;
+    /// let x: Vec<Vector<2>> = vec![[0.0, 0.0].into(), [1.0, 0.0].into()];
+    /// let list = VerletList::build(&x, 1.5, 0.1, |_, _| Some(1.5));
+    /// assert!(list.image_margin() >= 1.5 + 0.1 + 0.1);
+    /// ```
+    pub fn image_margin(&self) -> Real {
+        self.image_margin
     }
 
     /// Number of particles the list was built for.
