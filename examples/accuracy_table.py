@@ -8,7 +8,8 @@ Reads SWEEP_DIR/sweep.csv (from `tessera sweep`) and each run's last frame
 default the run that took the most steps. Prints one Markdown row per run:
 its knobs, steps, wall time, speed-up over the reference, the relative error of
 eq 13's plate force at the end of each `strain_*` phase, and the RMS distance
-of the final particle positions from the reference's, by particle id.
+of the final particle positions from the reference's, by particle id (n/a
+for a run with other particles, such as another resolution).
 With --plot, also draws the largest plate-force error of each run against its
 speed-up (log-log, the Pareto front joined), with matplotlib.
 """
@@ -84,12 +85,14 @@ def main():
             print("| " + " | ".join([r[k] for k in knobs] + [r["status"]] + [""] * (len(header) - len(knobs) - 1)) + " |")
             continue
         x = last_frame(sweep / "runs" / r["run"])
-        rms = np.sqrt(np.mean([np.sum((x[i] - ref_x[i]) ** 2) for i in ref_x]))
+        # runs of other particle sets (another resolution) share no particles
+        same = x.keys() == ref_x.keys()
+        rms = np.sqrt(np.mean([np.sum((x[i] - ref_x[i]) ** 2) for i in ref_x])) if same else None
         errors = [abs(force(r, s) / force(reference, s) - 1) for s in strains]
         speed = float(reference["wall_time_s"]) / float(r["wall_time_s"])
         mark = " (reference)" if r is reference else ""
         cells = [r[k] for k in knobs] + [r["steps"] + mark, f"{float(r['wall_time_s']):.1f}", f"{speed:.1f}x"]
-        cells += [f"{100 * e:.2f}%" for e in errors] + [f"{rms * 1e9:.1f}"]
+        cells += [f"{100 * e:.2f}%" for e in errors] + [f"{rms * 1e9:.1f}" if same else "n/a (other particles)"]
         print("| " + " | ".join(cells) + " |")
         if r is not reference:
             label = ", ".join(r[k].strip("[]").split(",")[0] for k in knobs)

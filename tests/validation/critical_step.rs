@@ -55,6 +55,10 @@ fn hertz_pair_estimate_is_exact() {
 /// neighbours only), random masses 1 or 3 and a small random perturbation: a
 /// linear system whose stability limit bisection finds sharply.
 fn packed<const D: usize>(seed: u64, dt: Option<f64>) -> Sim<D, LinearSpring> {
+    packed_builder::<D>(seed, dt).build().unwrap()
+}
+
+fn packed_builder<const D: usize>(seed: u64, dt: Option<f64>) -> SimBuilder<D, LinearSpring> {
     let spring = |name: &str, mass: f64| {
         kind(name, move |k| {
             k.radius = 0.5;
@@ -92,7 +96,7 @@ fn packed<const D: usize>(seed: u64, dt: Option<f64>) -> Sim<D, LinearSpring> {
             }
         }
     }
-    b.build().unwrap()
+    b
 }
 
 fn stable<const D: usize>(seed: u64, dt: f64) -> bool {
@@ -111,6 +115,33 @@ fn bisection<const D: usize>() {
         }
         assert!(estimate <= hi, "{D}D seed {seed}: estimate {estimate} above the limit in [{lo}, {hi}]");
         assert!(estimate >= 0.3 * lo, "{D}D seed {seed}: estimate {estimate} below 0.3 x the limit {lo}");
+    }
+}
+
+/// A step the guard stops leaves the state of the step before it, whether the
+/// components are copied back every step (a user's system runs in the step)
+/// or only when read (nothing does): the same bits as a run stopped just
+/// before the failing step, and nothing non-finite.
+#[test]
+fn a_failed_step_leaves_the_last_good_state() {
+    fn looks() {}
+    for watched in [false, true] {
+        let build = || {
+            let estimate = packed::<2>(1, None).critical_step().dt;
+            let mut b = packed_builder::<2>(1, Some(20.0 * estimate));
+            if watched {
+                b.add_systems(TesseraSet::Observe, looks);
+            }
+            b.build().unwrap()
+        };
+        let mut failed = build();
+        let Err(SimError::Unstable(e)) = failed.run_steps(4000) else { panic!("20x the critical step must fail") };
+        let mut before = build();
+        before.run_steps(e.step).unwrap();
+        let state = failed.particles();
+        assert_eq!(state, before.particles(), "watched = {watched}, failed at step {}", e.step);
+        assert!(state.iter().all(|p| p.position.iter().chain(p.velocity.iter()).all(|c| c.is_finite())));
+        assert_eq!(failed.clock(), before.clock());
     }
 }
 

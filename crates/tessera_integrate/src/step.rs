@@ -59,6 +59,9 @@ pub struct StepState<'a, const D: usize> {
     pub total_force: &'a mut [Vector<D>],
     /// Output: the drag force (relative and medium) included in `total_force`, N.
     pub drag_force: &'a mut [Vector<D>],
+    /// Output: positions and velocities before the step, to go back to if it
+    /// fails (copied chunk by chunk as the step reads them).
+    pub kept: (&'a mut [Vector<D>], &'a mut [Vector<D>]),
 }
 
 /// Advances every particle by `dt`. `first_step` marks the first step of a run
@@ -77,14 +80,17 @@ pub fn advance<const D: usize, G: GatheredForces<D>>(
     guard: &Guard,
     state: StepState<D>,
 ) -> Result<(), GuardViolation> {
-    let StepState { position, velocity, total_force, drag_force } = state;
+    let StepState { position, velocity, total_force, drag_force, kept } = state;
     let violations: Vec<Option<GuardViolation>> = position
         .par_chunks_mut(PARALLEL_CHUNK)
         .zip(velocity.par_chunks_mut(PARALLEL_CHUNK))
         .zip(total_force.par_chunks_mut(PARALLEL_CHUNK))
         .zip(drag_force.par_chunks_mut(PARALLEL_CHUNK))
+        .zip(kept.0.par_chunks_mut(PARALLEL_CHUNK).zip(kept.1.par_chunks_mut(PARALLEL_CHUNK)))
         .enumerate()
-        .map(|(chunk, (((x, v), f), fd))| {
+        .map(|(chunk, ((((x, v), f), fd), (kept_x, kept_v)))| {
+            kept_x.copy_from_slice(x);
+            kept_v.copy_from_slice(v);
             let mut first = None;
             for k in 0..x.len() {
                 let i = chunk * PARALLEL_CHUNK + k;
@@ -183,7 +189,8 @@ mod tests {
         let motion = [KindMotion { inverse_mass: 0.5, drag: 0.0, medium_drag: 1.0, mobile: true }];
         let (mut x, mut v) = (vec![Vector::<2>::new(1.0, 0.0)], vec![Vector::<2>::new(2.0, 0.0)]);
         let (mut f, mut fd) = (vec![Vector::zeros()], vec![Vector::zeros()]);
-        let state = StepState { position: &mut x, velocity: &mut v, total_force: &mut f, drag_force: &mut fd };
+        let kept = (&mut x.clone()[..], &mut v.clone()[..]);
+        let state = StepState { position: &mut x, velocity: &mut v, total_force: &mut f, drag_force: &mut fd, kept };
         advance(integrator, 0.1, first, &motion, &[0], &[100.0], &[], &Spring(force), &Guard::default(), state)
             .unwrap();
         (x[0].x, v[0].x)
@@ -207,7 +214,10 @@ mod tests {
         let run = |force: Real| {
             let (mut x, mut v) = (vec![Vector::<2>::zeros(); 3], vec![Vector::zeros(); 3]);
             let (mut f, mut fd) = (vec![Vector::zeros(); 3], vec![Vector::zeros(); 3]);
-            let state = StepState { position: &mut x, velocity: &mut v, total_force: &mut f, drag_force: &mut fd };
+            let (mut kept_x, mut kept_v) = (x.clone(), v.clone());
+            let kept = (&mut kept_x[..], &mut kept_v[..]);
+            let state =
+                StepState { position: &mut x, velocity: &mut v, total_force: &mut f, drag_force: &mut fd, kept };
             advance(
                 Integrator::PaperVerlet,
                 1.0,

@@ -322,10 +322,13 @@ pub fn kinds(scene: &Scene) -> Result<KindRegistry, SceneError> {
     if !(scale > 0.0 && scale.is_finite()) {
         return Err(err("numerics.mass_scale", scale, "must be positive and finite"));
     }
+    let resolution = resolution(scene)?;
+    let length = resolution.length_factor(scene.dimension);
     let ids: Vec<KindId> = kinds.iter().map(|(id, _)| id).collect();
     for id in ids {
         let mut k = kinds.get(id).clone();
-        k.mass *= scale;
+        k.mass *= scale / resolution.0;
+        k.radius *= length;
         kinds.update(id, k).map_err(|e| err("numerics.mass_scale", scale, e.rule))?;
     }
     for (_, k) in kinds.iter() {
@@ -712,6 +715,86 @@ fn phases<const D: usize>(scene: &Scene, walls: &[String]) -> Result<Vec<Prepare
     Ok(out)
 }
 
+/// `numerics.resolution`: particles per volume as a multiple of the scene's own.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Resolution(f64);
+
+impl Resolution {
+    /// The factor of every length of the discretisation, `resolution^(-1/D)`.
+    fn length_factor(self, dimension: u8) -> f64 {
+        if self.0 == 1.0 { 1.0 } else { self.0.powf(-1.0 / f64::from(dimension)) }
+    }
+
+    /// A bulk count at this resolution: at least one particle.
+    fn count(self, n: u32) -> u32 {
+        ((f64::from(n) * self.0).round() as u32).max(1)
+    }
+
+    /// `builder` at this resolution: its lengths scaled, its bulk counts
+    /// resampled. A lattice keeps its extent (its count per axis scales by
+    /// the inverse of the length factor); rings and shells keep their radius,
+    /// so their counts follow from the spacing.
+    fn resample(self, builder: &Builder, dimension: u8) -> Builder {
+        let mut b = builder.clone();
+        if self.0 == 1.0 {
+            return b;
+        }
+        let f = self.length_factor(dimension);
+        let length = |x: &mut Option<f64>| *x = x.map(|x| x * f);
+        match &mut b {
+            Builder::Lattice(l) => {
+                l.spacing *= f;
+                l.count.iter_mut().for_each(|c| *c = ((f64::from(*c) / f).round() as u32).max(1));
+                length(&mut l.radius);
+            }
+            Builder::RandomBox(r) => {
+                r.count = self.count(r.count);
+                length(&mut r.min_distance);
+                length(&mut r.radius);
+            }
+            Builder::RandomBall(r) => {
+                r.count = self.count(r.count);
+                length(&mut r.min_distance);
+                length(&mut r.particle_radius);
+            }
+            Builder::Ring(r) => {
+                length(&mut r.spacing);
+                length(&mut r.particle_radius);
+            }
+            Builder::Cell(c) => {
+                c.cytoplasm = self.count(c.cytoplasm);
+                c.nucleoplasm = self.count(c.nucleoplasm);
+                length(&mut c.membrane_spacing);
+            }
+        }
+        b
+    }
+}
+
+/// Reads `numerics.resolution`, which applies only to scenes whose particles
+/// all come from builders and that no rule resamples.
+fn resolution(scene: &Scene) -> Result<Resolution, SceneError> {
+    let r = scene.numerics.resolution;
+    if !(r > 0.0 && r.is_finite()) {
+        return Err(err("numerics.resolution", r, "must be positive and finite"));
+    }
+    if r != 1.0 && !scene.rules.is_empty() {
+        return Err(err(
+            "numerics.resolution",
+            r,
+            "applies to scenes built whole: rules count particles at the scene's own resolution (growth_division's targets); set the counts instead",
+        ));
+    }
+    if r != 1.0 && !scene.particles.is_empty() {
+        return Err(err(
+            "numerics.resolution",
+            r,
+            "applies to particles made by builders; explicit `particles` cannot be resampled",
+        ));
+    }
+    Ok(Resolution(r))
+}
+
 /// The particles of a scene: explicit ones, then each builder's, in order.
 fn particles<const D: usize>(scene: &Scene, kinds: &KindRegistry) -> Result<Vec<ParticleSpec<D>>, SceneError> {
     let mut out = Vec::new();
@@ -731,7 +814,9 @@ fn particles<const D: usize>(scene: &Scene, kinds: &KindRegistry) -> Result<Vec<
         }
         out.push(spec);
     }
-    for (b, builder) in scene.builders.iter().enumerate() {
+    let resolution = resolution(scene)?;
+    let builders: Vec<Builder> = scene.builders.iter().map(|b| resolution.resample(b, scene.dimension)).collect();
+    for (b, builder) in builders.iter().enumerate() {
         match builder {
             Builder::Lattice(l) => {
                 let path = format!("builders[{b}].lattice");
@@ -1078,6 +1163,41 @@ mod tests {
         assert_eq!(resolve(scene.clone(), None), scene);
         let bad = crate::load_scene(text, &["numerics.mass_scale=-1".into(), "accuracy=null".into()]).unwrap();
         assert_eq!(kinds(&resolve(bad, None)).unwrap_err().path, "numerics.mass_scale");
+    }
+
+    #[test]
+    fn a_resolution_resamples_the_counts_and_scales_radii_and_masses() {
+        let mut resampled = paper_cell_scene(3);
+        resampled.numerics.resolution = 2.0;
+        let (plain, scaled) = (kinds(&paper_cell_scene(3)).unwrap(), kinds(&resampled).unwrap());
+        for (id, k) in scaled.iter() {
+            // in 2D lengths go by 2^(-1/2) and masses by 1/2
+            let (r, m) = (plain.get(id).radius, plain.get(id).mass);
+            assert!((k.radius / r - 0.5f64.sqrt()).abs() < 1e-15 && (k.mass / m - 0.5).abs() < 1e-15, "{}", k.name);
+        }
+        let p = particles::<2>(&resampled, &scaled).unwrap();
+        let count = |name: &str| p.iter().filter(|s| s.kind == scaled.id(name).unwrap()).count();
+        // rings at 1/sqrt 2 of the spacing: 2 pi 7.5 / 0.2121 = 222.1 and
+        // 2 pi 3 / 0.2121 = 88.9; targets doubled (1452 and 200), seeded at
+        // 1/sqrt 2: 1026.7 and 141.4
+        assert_eq!((count("M"), count("NM"), count("C"), count("N")), (222, 89, 1027, 141));
+        // coarser particles crowd the annulus between the rings: the error says so
+        resampled.numerics.resolution = 0.5;
+        let crowded = particles::<2>(&resampled, &kinds(&resampled).unwrap()).unwrap_err();
+        assert_eq!(crowded.path, "builders[0].cell.cytoplasm.count");
+        // nothing states the counts of rules and explicit particles
+        for extra in [
+            r#""rules": [{"rule": "growth_division", "params": {}}]"#,
+            r#""particles": [{"kind": "C", "position": [0, 0]}]"#,
+        ] {
+            let text = format!(
+                r#"{{"version": 1, "dimension": 2, {extra}, "protocol": [{{"name": "a", "stop": {{"steps": 1}}}}]}}"#
+            );
+            let scene = crate::load_scene(&text, &["numerics.resolution=0.5".into()]).unwrap();
+            assert_eq!(kinds(&scene).unwrap_err().path, "numerics.resolution", "{extra}");
+        }
+        resampled.numerics.resolution = 0.0;
+        assert_eq!(kinds(&resampled).unwrap_err().path, "numerics.resolution");
     }
 
     #[test]

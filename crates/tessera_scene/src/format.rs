@@ -535,6 +535,15 @@ pub struct Numerics {
     /// inertia in a quasi-static load (docs/accuracy.md).
     #[serde(default = "unit_scale", skip_serializing_if = "is_unit_scale")]
     pub mass_scale: f64,
+    /// Particles per volume, as a multiple of what the scene's builders state
+    /// (docs/accuracy.md). Every length of the discretisation (kind radii,
+    /// spacings, minimum distances) scales by `resolution^(-1/D)`, every
+    /// bulk count by `resolution`, and every kind's mass by `1/resolution`,
+    /// so bodies keep their size and mass; membranes follow their spacing.
+    /// The pair parameters are kept. For scenes built whole: a scene with
+    /// rules or explicit particles must state its own counts.
+    #[serde(default = "unit_scale", skip_serializing_if = "is_unit_scale")]
+    pub resolution: f64,
 }
 
 fn unit_scale() -> f64 {
@@ -588,6 +597,7 @@ impl Default for Numerics {
             skin: None,
             max_step_fraction: default_step_fraction(),
             mass_scale: 1.0,
+            resolution: 1.0,
         }
     }
 }

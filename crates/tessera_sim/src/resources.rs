@@ -121,6 +121,13 @@ pub struct Packed<const D: usize> {
     /// Components may have been changed from outside the step (through
     /// `Sim::world_mut`) since the last pack.
     pub touched: bool,
+    /// The components lag the buffers: the last steps were not copied back,
+    /// since nothing in the step reads components (see [`Self::watch_changes`]).
+    /// `Sim` copies them before it hands out anything read from components.
+    pub components_stale: bool,
+    /// Positions and velocities at the start of the last step, to go back to
+    /// when the step fails (the integrator advances in place).
+    pub last_good: (Vec<Vector<D>>, Vec<Vector<D>>),
     /// The next step is the first of the run.
     pub first_step: bool,
     /// Open space or a periodic box (fixed when the simulation is built).

@@ -1,14 +1,16 @@
 //! A built simulation: stepping, and read access to its state.
 
-use bevy_ecs::{schedule::Schedule, world::World};
+use bevy_ecs::{change_detection::DetectChangesMut, schedule::Schedule, world::World};
 use tessera_core::{
-    InstabilityError, Kind, KindId, KindRegistry, Particle, ParticleId, Position, Radius, Real, Vector, Velocity,
+    ContactForce, Force, InstabilityError, Kind, KindId, KindRegistry, PackSlot, Particle, ParticleId, Position,
+    Radius, Real, Vector, Velocity,
 };
 use tessera_mechanics::{CriticalStep, PairLaw, Wall, WallReaction};
 
 use crate::{
     builder::critical_source_text,
     resources::{Clock, Halt, Model, Neighbourhood, Packed, Settings, WallSet},
+    systems::copy_to_components,
 };
 
 /// Why a step failed.
@@ -180,8 +182,28 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         &self.world.resource::<Model<L>>().kinds
     }
 
+    /// Brings the components up to the buffers when the steps since the last
+    /// copy left them behind ([`Packed::components_stale`]).
+    fn sync_components(&mut self) {
+        if !self.world.resource::<Packed<D>>().components_stale {
+            return;
+        }
+        self.world.resource_scope(|world, mut packed: bevy_ecs::world::Mut<Packed<D>>| {
+            let mut query = world.query::<(
+                &PackSlot,
+                &mut Position<D>,
+                &mut Velocity<D>,
+                Option<&mut Force<D>>,
+                Option<&mut ContactForce>,
+            )>();
+            copy_to_components(&packed, query.iter_mut(world));
+            packed.bypass_change_detection().components_stale = false;
+        });
+    }
+
     /// Every particle's state, by ascending id.
     pub fn particles(&mut self) -> Vec<ParticleSnapshot<D>> {
+        self.sync_components();
         let mut query = self.world.query::<(&Particle, &Kind, &Position<D>, &Velocity<D>, &Radius)>();
         let mut out: Vec<_> = query
             .iter(&self.world)
@@ -235,6 +257,7 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
     pub fn wall_contacts(&mut self, index: usize) -> Vec<WallContact<D>> {
         let time = self.clock().time;
         let Some(wall) = self.walls().get(index).cloned() else { return Vec::new() };
+        self.sync_components();
         let mut query = self.world.query::<(&Particle, &Kind, &Position<D>, &Radius)>();
         let model = self.world.resource::<Model<L>>();
         let mut out: Vec<_> = query
@@ -291,14 +314,39 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         2 * self.world.resource::<Neighbourhood<D>>().list.pairs()
     }
 
-    /// The ECS world, for queries and rules.
-    pub fn world(&self) -> &World {
+    /// The world for its resources (the buffers, settings, clock), which
+    /// never lag; components may ([`Self::world`] brings them up to date).
+    pub(crate) fn resources(&self) -> &World {
+        &self.world
+    }
+
+    /// A resource of the world (a rule's state, the cell aggregates), read
+    /// without bringing the components up to date; `None` if there is none.
+    ///
+    /// ```
+    /// use tessera_core::{KindRegistry, Vector};
+    /// use tessera_sim::{Clock, ParticleSpec, SimBuilder};
+    /// let c = KindRegistry::paper().id("C").unwrap();
+    /// let mut b = SimBuilder::<2>::new();
+    /// b.add_particle(ParticleSpec::new(c, Vector::<2>::zeros()));
+    /// let mut sim = b.build().unwrap();
+    /// sim.run_steps(2).unwrap();
+    /// assert_eq!(sim.resource::<Clock>().map(|c| c.step), Some(2));
+    /// ```
+    pub fn resource<R: bevy_ecs::resource::Resource>(&self) -> Option<&R> {
+        self.world.get_resource::<R>()
+    }
+
+    /// The ECS world, for queries and rules, with its components up to date.
+    pub fn world(&mut self) -> &World {
+        self.sync_components();
         &self.world
     }
 
     /// The ECS world, mutable (change components between steps; the next
     /// step packs what changed).
     pub fn world_mut(&mut self) -> &mut World {
+        self.sync_components();
         self.world.resource_mut::<Packed<D>>().touched = true;
         &mut self.world
     }

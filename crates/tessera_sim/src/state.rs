@@ -152,7 +152,7 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
     /// assert_eq!(a.positions(), resumed.positions());
     /// ```
     pub fn save_state(&self) -> SimState<D> {
-        let world = self.world();
+        let world = self.resources();
         let packed = world.resource::<Packed<D>>();
         let hood = world.resource::<Neighbourhood<D>>();
         let clock = world.resource::<Clock>();
@@ -188,15 +188,15 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
     /// Replaces the dynamic state with a saved one; the next step continues the
     /// saved run exactly. The simulation must come from the same scene.
     pub fn restore_state(&mut self, state: &SimState<D>) -> Result<(), RestoreError> {
-        let kinds = self.world().resource::<Model<L>>().kinds.len();
+        let kinds = self.resources().resource::<Model<L>>().kinds.len();
         if let Some((index, p)) = state.particles.iter().enumerate().find(|(_, p)| p.kind as usize >= kinds) {
             return Err(RestoreError::UnknownKind { index, kind: p.kind, kinds });
         }
-        let scene_walls = self.world().resource::<WallSet<D>>().walls.len();
+        let scene_walls = self.resources().resource::<WallSet<D>>().walls.len();
         if scene_walls != state.walls.len() {
             return Err(RestoreError::Walls { saved: state.walls.len(), scene: scene_walls });
         }
-        let track_contact = self.world().resource::<Settings>().track_contact;
+        let track_contact = self.resources().resource::<Settings>().track_contact;
         let world = self.world_mut();
         if let Some(kept) = world.remove_resource::<KeptResources>() {
             let restored = kept.0.iter().try_for_each(|k| match state.rule_state.get(&k.name) {

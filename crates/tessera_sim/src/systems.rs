@@ -5,7 +5,7 @@
 //! the pair passes run on the packed buffers.
 
 use bevy_ecs::{
-    change_detection::DetectChangesMut,
+    change_detection::{DetectChangesMut, Mut},
     entity::Entity,
     query::{Changed, Or},
     system::{ParamSet, Query, Res, ResMut},
@@ -332,12 +332,16 @@ pub(crate) fn integrate<L: PairLaw, const D: usize>(
     let n = packed.len();
     packed.total_force.resize(n, Vector::zeros());
     packed.drag_force.resize(n, Vector::zeros());
+    packed.last_good.0.resize(n, Vector::zeros());
+    packed.last_good.1.resize(n, Vector::zeros());
     let gathered = Gathered { sums: &packed.sums, drag: model.drag };
     let state = StepState {
         position: &mut packed.position,
         velocity: &mut packed.velocity,
         total_force: &mut packed.total_force,
         drag_force: &mut packed.drag_force,
+        // the state to go back to should the step fail, in slot order
+        kept: (&mut packed.last_good.0, &mut packed.last_good.1),
     };
     let result = advance(
         settings.integrator,
@@ -358,6 +362,10 @@ pub(crate) fn integrate<L: PairLaw, const D: usize>(
             clock.time += settings.dt;
         }
         Err(v) => {
+            // the buffers go back to the last good state; the culprit's pair
+            // is read there, before the step that failed
+            std::mem::swap(&mut packed.position, &mut packed.last_good.0);
+            std::mem::swap(&mut packed.velocity, &mut packed.last_good.1);
             let partner = deepest_neighbour(packed, &hood.list, v.index).map(|j| ParticleId(packed.id[j]));
             let hint = match v.quantity {
                 InstabilityQuantity::NonFinite => "a force or position became NaN or infinite; lower the time step",
@@ -397,6 +405,15 @@ fn deepest_neighbour<const D: usize>(packed: &Packed<D>, list: &VerletList, i: u
         .map(|(j, _)| j)
 }
 
+/// The components [`copy_to_components`] writes.
+pub(crate) type WritebackItem<'a, const D: usize> = (
+    &'a PackSlot,
+    Mut<'a, Position<D>>,
+    Mut<'a, Velocity<D>>,
+    Option<Mut<'a, Force<D>>>,
+    Option<Mut<'a, ContactForce>>,
+);
+
 type WritebackQuery<'w, 's, const D: usize> = Query<
     'w,
     's,
@@ -409,14 +426,26 @@ type WritebackQuery<'w, 's, const D: usize> = Query<
     ),
 >;
 
-/// Copies the advanced state back into the components.
-pub(crate) fn writeback<const D: usize>(packed: Res<Packed<D>>, mut particles: WritebackQuery<D>, halt: Res<Halt>) {
-    if halt.0.is_some() {
-        return;
+/// Copies the advanced state back into the components when something in the
+/// step may read them (rules, a user's systems). Otherwise the copy waits
+/// until `Sim` hands out component data ([`Packed::components_stale`]): a
+/// scene that asked for nothing between steps pays for no copy.
+pub(crate) fn writeback<const D: usize>(mut packed: ResMut<Packed<D>>, mut particles: WritebackQuery<D>) {
+    if packed.watch_changes {
+        copy_to_components(&packed, particles.iter_mut());
+    } else {
+        packed.bypass_change_detection().components_stale = true;
     }
-    // without marking the components changed: the next pack copies only what
-    // others change
-    for (slot, mut x, mut v, force, contact) in particles.iter_mut() {
+}
+
+/// Copies positions, velocities, forces and contact forces from the buffers
+/// into the components, without marking them changed: the next pack copies
+/// only what others change.
+pub(crate) fn copy_to_components<'a, const D: usize>(
+    packed: &Packed<D>,
+    particles: impl Iterator<Item = WritebackItem<'a, D>>,
+) {
+    for (slot, mut x, mut v, force, contact) in particles {
         let s = slot.0 as usize;
         x.bypass_change_detection().0 = packed.position[s];
         v.bypass_change_detection().0 = packed.velocity[s];

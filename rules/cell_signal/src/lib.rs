@@ -219,7 +219,7 @@ mod tests {
     }
 
     fn level(sim: &Sim<2, PaperLaw>, cell: u64) -> Real {
-        sim.world().resource::<CellSignals>().0.get(&cell).copied().unwrap_or(0.0)
+        sim.resource::<CellSignals>().and_then(|s| s.0.get(&cell).copied()).unwrap_or(0.0)
     }
 
     fn switched(sim: &mut Sim<2, PaperLaw>) -> Vec<u64> {
