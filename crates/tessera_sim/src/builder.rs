@@ -301,9 +301,13 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         self.rules.len() - 1
     }
 
-    /// Changes the step schedule (set ordering) when the simulation is built.
+    /// Changes the step schedule when the simulation is built: adds the
+    /// systems of a rule or of cell sensing, which read and may change
+    /// components inside the step (so pack looks for changes and writeback
+    /// copies every step).
     pub(crate) fn configure_schedule(&mut self, f: impl FnOnce(&mut Schedule) + 'static) {
         self.deferred.push(Box::new(move |_, schedule| f(schedule)));
+        self.user_systems = true;
     }
 
     /// Open space (the default) or a periodic box. Each box length must be at

@@ -135,6 +135,39 @@ mod tests {
         sim.step().unwrap();
     }
 
+    /// A rule reads components that are current and its changes reach the
+    /// step: one that pushes every particle to the right each step, on a
+    /// particle at rest, moves it, and sees it moved.
+    #[test]
+    fn a_rule_sees_the_current_state_and_its_changes_reach_the_step() {
+        use bevy_ecs::{
+            resource::Resource,
+            system::{Query, ResMut},
+        };
+        use tessera_core::{Position, Vector, Velocity};
+        #[derive(Resource, Default)]
+        struct Seen(Vec<f64>);
+        fn push(mut q: Query<(&Position<2>, &mut Velocity<2>)>, mut seen: ResMut<Seen>) {
+            for (x, mut v) in q.iter_mut() {
+                seen.0.push(x.0.x);
+                v.0 = Vector::<2>::new(1e-3, 0.0);
+            }
+        }
+        let kinds = tessera_core::KindRegistry::paper();
+        let c = kinds.id("C").unwrap();
+        let mut b = SimBuilder::<2>::new().threads(1).time_step(crate::TimeStepPolicy::fixed(1e-6));
+        b.add_particle(crate::ParticleSpec::new(c, Vector::<2>::zeros()));
+        b.insert_resource(Seen::default());
+        b.add_rule("push", serde_json::Value::Null, RuleWhen::default(), push);
+        let mut sim = b.build().unwrap();
+        sim.run_steps(3).unwrap();
+        let x = sim.positions()[0].x;
+        let seen = &sim.resource::<Seen>().unwrap().0;
+        // the rule saw the particle at rest, then moved by each step
+        assert_eq!(seen[0], 0.0);
+        assert!(seen[1] > 0.0 && seen[2] > seen[1] && x > seen[2], "{seen:?} then {x}");
+    }
+
     #[test]
     fn ambiguous_user_systems_are_a_build_error_not_a_panic() {
         use crate::{BuildError, Edits};
