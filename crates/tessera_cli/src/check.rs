@@ -59,6 +59,9 @@ fn report<const D: usize>(scene: &Scene) -> Result<String, CliError> {
     };
     let _ = writeln!(out, "chosen dt:   {dt:.4e} s{adaptive}");
     let _ = writeln!(out, "{}", accuracy_line(scene.numerics.mass_scale, scene.numerics.time_step.safety));
+    if let Some(line) = resolution_line(scene.numerics.resolution) {
+        let _ = writeln!(out, "{line}");
+    }
     let steps = expected_steps(&plan, sim.walls(), dt);
     let mut total = 0u64;
     for (p, n) in plan.phases.iter().zip(&steps) {
@@ -99,9 +102,32 @@ fn accuracy_line(mass_scale: f64, safety: f64) -> String {
     }
 }
 
+/// What a particle resolution other than the scene's own is measured to do
+/// (docs/accuracy.md: the round cell at four resolutions); `None` at 1.
+fn resolution_line(resolution: f64) -> Option<String> {
+    (resolution != 1.0).then(|| {
+        format!(
+            "resolution: x{resolution} particles per volume, with the pair parameters kept; on the round cell it changes the material, not the accuracy: at 30% the plate force at resolutions 0.25 to 1 was 18-45% below that at 2, rising with each doubling (docs/accuracy.md)"
+        )
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::{accuracy_line, check};
+
+    #[test]
+    fn a_resolution_other_than_the_scenes_says_what_it_costs() {
+        let scene =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenes/round_cell_compression.json");
+        let report = |sets: &[String]| check(&scene, sets, None).unwrap();
+        assert!(!report(&[]).contains("resolution:"));
+        let half = report(&["numerics.resolution=0.5".to_string()]);
+        let line = half.lines().find(|l| l.starts_with("resolution:")).unwrap();
+        assert!(line.contains("x0.5") && line.contains("changes the material"), "{line}");
+        // and the resampled scene is the one checked: 440 particles, against 790
+        assert!(half.contains("particles: 440"), "{half}");
+    }
 
     #[test]
     fn a_compression_split_into_phases_expects_each_phase_its_share() {
