@@ -160,17 +160,23 @@ fn row<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool>(
     i: usize,
     window: &mut Window<PairSum<D>>,
 ) {
-    let near_face = match p.boundary {
+    if needs_image(p, list, i) {
+        forward_pass::<L, D, DRAG, CONTACT, true>(law, coefficients, p, list, i, window)
+    } else {
+        forward_pass::<L, D, DRAG, CONTACT, false>(law, coefficients, p, list, i, window)
+    }
+}
+
+/// Whether particle `i`'s listed separations may cross a face of a periodic
+/// box, so that they need their minimum image ([`VerletList::image_margin`]).
+#[inline]
+pub(crate) fn needs_image<const D: usize>(p: &PackedParticles<D>, list: &VerletList, i: usize) -> bool {
+    match p.boundary {
         Boundary::Periodic { origin, lengths } => {
             let (x, margin) = (p.position[i] - origin, list.image_margin());
             (0..D).any(|k| x[k] < margin || x[k] > lengths[k] - margin)
         }
         Boundary::Open => false,
-    };
-    if near_face {
-        forward_pass::<L, D, DRAG, CONTACT, true>(law, coefficients, p, list, i, window)
-    } else {
-        forward_pass::<L, D, DRAG, CONTACT, false>(law, coefficients, p, list, i, window)
     }
 }
 

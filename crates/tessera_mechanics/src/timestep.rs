@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 use tessera_core::{KindId, Real};
 use tessera_spatial::{Absorb, CHUNK, VerletList, Window, for_each_pair};
 
-use crate::{InteractionTable, PackedParticles, PairLaw, Relation, Wall, kernel::direction, law::equivalent_radius};
+use crate::{InteractionTable, PackedParticles, PairLaw, Relation, Wall, kernel::needs_image, law::equivalent_radius};
 
 /// Whether the dynamics are second order (inertial) or first order (overdamped).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -300,6 +300,7 @@ fn pair_contacts<L: PairLaw, const D: usize>(
     let ki = p.kind[i] as usize;
     let me = scene.inertia[ki];
     let kinds = scene.inertia.len();
+    let image = needs_image(p, list, i);
     for &j in list.forward(i) {
         let j = j as usize;
         let Some((c_ij, c_ji, _)) = table.pair_packed(p.kind[i], p.kind[j], Relation::of(p.cell[i], p.cell[j])) else {
@@ -308,7 +309,8 @@ fn pair_contacts<L: PairLaw, const D: usize>(
         let kj = p.kind[j] as usize;
         let other = scene.inertia[kj];
         let rj = p.radius[j];
-        let (_, r) = direction(p.boundary.separation(p.position[j] - p.position[i]), p.id[i], p.id[j]);
+        let d = p.position[j] - p.position[i];
+        let r = if image { p.boundary.separation(d) } else { d }.norm();
         let alpha = ri + rj - r + scene.overlap_margin;
         let r_star = equivalent_radius(ri, rj);
         if me.mobile() && alpha >= -law.range(c_ij) {
