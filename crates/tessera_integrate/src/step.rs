@@ -48,25 +48,29 @@ pub trait GatheredForces<const D: usize>: Sync {
     fn neighbour_mean_velocity(&self, i: usize) -> Option<Vector<D>>;
 }
 
-/// The mutable packed state one step advances.
+/// The packed state one step advances. The step reads the state at its start
+/// and writes the new state beside it, so that a step that fails leaves the
+/// state at its start untouched (the caller swaps the two on success).
 #[derive(Debug)]
 pub struct StepState<'a, const D: usize> {
-    /// Positions, m.
-    pub position: &'a mut [Vector<D>],
-    /// Integrator velocity (see the crate docs for its meaning per scheme), m/s.
-    pub velocity: &'a mut [Vector<D>],
+    /// Positions at the start of the step, m.
+    pub position: &'a [Vector<D>],
+    /// Integrator velocity at the start of the step (see the crate docs for
+    /// its meaning per scheme), m/s.
+    pub velocity: &'a [Vector<D>],
+    /// Output: positions at the end of the step, m.
+    pub next_position: &'a mut [Vector<D>],
+    /// Output: integrator velocity at the end of the step, m/s.
+    pub next_velocity: &'a mut [Vector<D>],
     /// Output: total force on each particle at the start of the step, N.
     pub total_force: &'a mut [Vector<D>],
     /// Output: the drag force (relative and medium) included in `total_force`, N.
     pub drag_force: &'a mut [Vector<D>],
-    /// Output: positions and velocities before the step, to go back to if it
-    /// fails (copied chunk by chunk as the step reads them).
-    pub kept: (&'a mut [Vector<D>], &'a mut [Vector<D>]),
 }
 
 /// Advances every particle by `dt`. `first_step` marks the first step of a run
 /// (velocity Verlet starts with a half kick). Returns the first guard violation,
-/// by packed index; the state is then partly advanced and must not be kept.
+/// by packed index; the new state is then partly written and must not be kept.
 #[allow(clippy::too_many_arguments)]
 pub fn advance<const D: usize, G: GatheredForces<D>>(
     integrator: Integrator,
@@ -80,20 +84,19 @@ pub fn advance<const D: usize, G: GatheredForces<D>>(
     guard: &Guard,
     state: StepState<D>,
 ) -> Result<(), GuardViolation> {
-    let StepState { position, velocity, total_force, drag_force, kept } = state;
-    let violations: Vec<Option<GuardViolation>> = position
+    let StepState { position, velocity, next_position, next_velocity, total_force, drag_force } = state;
+    let violations: Vec<Option<GuardViolation>> = next_position
         .par_chunks_mut(PARALLEL_CHUNK)
-        .zip(velocity.par_chunks_mut(PARALLEL_CHUNK))
+        .zip(next_velocity.par_chunks_mut(PARALLEL_CHUNK))
         .zip(total_force.par_chunks_mut(PARALLEL_CHUNK))
         .zip(drag_force.par_chunks_mut(PARALLEL_CHUNK))
-        .zip(kept.0.par_chunks_mut(PARALLEL_CHUNK).zip(kept.1.par_chunks_mut(PARALLEL_CHUNK)))
         .enumerate()
-        .map(|(chunk, ((((x, v), f), fd), (kept_x, kept_v)))| {
-            kept_x.copy_from_slice(x);
-            kept_v.copy_from_slice(v);
+        .map(|(chunk, (((nx, nv), f), fd))| {
+            let start = chunk * PARALLEL_CHUNK;
+            let (x, v) = (&position[start..start + nx.len()], &velocity[start..start + nx.len()]);
             let mut first = None;
             for k in 0..x.len() {
-                let i = chunk * PARALLEL_CHUNK + k;
+                let i = start + k;
                 let m = &motion[kind[i] as usize];
                 let ext = external.get(i).copied().unwrap_or_else(Vector::zeros);
                 let pair = forces.pair_force(i) + ext;
@@ -102,37 +105,38 @@ pub fn advance<const D: usize, G: GatheredForces<D>>(
                 if !m.mobile {
                     fd[k] = relative(&v[k]);
                     f[k] = pair + fd[k];
-                    v[k] = Vector::zeros();
+                    nx[k] = x[k];
+                    nv[k] = Vector::zeros();
                     continue;
                 }
-                let before = x[k];
+                let (before, mut vk) = (x[k], v[k]);
                 match integrator {
                     Integrator::PaperVerlet | Integrator::VelocityVerlet => {
-                        fd[k] = relative(&v[k]) - v[k] * m.medium_drag;
+                        fd[k] = relative(&vk) - vk * m.medium_drag;
                         f[k] = pair + fd[k];
                         let a = f[k] * m.inverse_mass;
                         if integrator == Integrator::PaperVerlet {
-                            v[k] += a * dt;
+                            vk += a * dt;
                         } else {
                             let half = a * (0.5 * dt);
-                            let synchronised = if first_step { v[k] } else { v[k] + half };
-                            v[k] = synchronised + half;
+                            let synchronised = if first_step { vk } else { vk + half };
+                            vk = synchronised + half;
                         }
-                        x[k] += v[k] * dt;
                     }
                     Integrator::Overdamped => {
                         let (drive, g) = match mean {
                             Some(mean) => (pair + mean * m.drag, m.drag + m.medium_drag),
                             None => (pair, m.medium_drag),
                         };
-                        v[k] = drive / g;
-                        fd[k] = relative(&v[k]) - v[k] * m.medium_drag;
+                        vk = drive / g;
+                        fd[k] = relative(&vk) - vk * m.medium_drag;
                         f[k] = pair + fd[k];
-                        x[k] += v[k] * dt;
                     }
                 }
+                nv[k] = vk;
+                nx[k] = before + vk * dt;
                 if first.is_none() {
-                    first = check(i, &before, &x[k], &v[k], &f[k], guard.max_step_fraction * radius[i]);
+                    first = check(i, &before, &nx[k], &nv[k], &f[k], guard.max_step_fraction * radius[i]);
                 }
             }
             first
@@ -187,13 +191,20 @@ mod tests {
 
     fn one_step(integrator: Integrator, first: bool, force: Real) -> (Real, Real) {
         let motion = [KindMotion { inverse_mass: 0.5, drag: 0.0, medium_drag: 1.0, mobile: true }];
-        let (mut x, mut v) = (vec![Vector::<2>::new(1.0, 0.0)], vec![Vector::<2>::new(2.0, 0.0)]);
-        let (mut f, mut fd) = (vec![Vector::zeros()], vec![Vector::zeros()]);
-        let kept = (&mut x.clone()[..], &mut v.clone()[..]);
-        let state = StepState { position: &mut x, velocity: &mut v, total_force: &mut f, drag_force: &mut fd, kept };
+        let (x, v) = (vec![Vector::<2>::new(1.0, 0.0)], vec![Vector::<2>::new(2.0, 0.0)]);
+        let (mut nx, mut nv, mut f, mut fd) =
+            (vec![Vector::zeros()], vec![Vector::zeros()], vec![Vector::zeros()], vec![Vector::zeros()]);
+        let state = StepState {
+            position: &x,
+            velocity: &v,
+            next_position: &mut nx,
+            next_velocity: &mut nv,
+            total_force: &mut f,
+            drag_force: &mut fd,
+        };
         advance(integrator, 0.1, first, &motion, &[0], &[100.0], &[], &Spring(force), &Guard::default(), state)
             .unwrap();
-        (x[0].x, v[0].x)
+        (nx[0].x, nv[0].x)
     }
 
     #[test]
@@ -212,12 +223,17 @@ mod tests {
     fn guard_reports_non_finite_and_large_steps() {
         let motion = [KindMotion { inverse_mass: 1.0, drag: 0.0, medium_drag: 0.0, mobile: true }];
         let run = |force: Real| {
-            let (mut x, mut v) = (vec![Vector::<2>::zeros(); 3], vec![Vector::zeros(); 3]);
-            let (mut f, mut fd) = (vec![Vector::zeros(); 3], vec![Vector::zeros(); 3]);
-            let (mut kept_x, mut kept_v) = (x.clone(), v.clone());
-            let kept = (&mut kept_x[..], &mut kept_v[..]);
-            let state =
-                StepState { position: &mut x, velocity: &mut v, total_force: &mut f, drag_force: &mut fd, kept };
+            let (x, v) = (vec![Vector::<2>::zeros(); 3], vec![Vector::zeros(); 3]);
+            let mut out = vec![vec![Vector::zeros(); 3]; 4];
+            let [nx, nv, f, fd] = &mut out[..] else { unreachable!() };
+            let state = StepState {
+                position: &x,
+                velocity: &v,
+                next_position: nx,
+                next_velocity: nv,
+                total_force: f,
+                drag_force: fd,
+            };
             advance(
                 Integrator::PaperVerlet,
                 1.0,

@@ -125,9 +125,10 @@ pub struct Packed<const D: usize> {
     /// since nothing in the step reads components (see [`Self::watch_changes`]).
     /// `Sim` copies them before it hands out anything read from components.
     pub components_stale: bool,
-    /// Positions and velocities at the start of the last step, to go back to
-    /// when the step fails (the integrator advances in place).
-    pub last_good: (Vec<Vector<D>>, Vec<Vector<D>>),
+    /// The positions and velocities the next step writes into; after a step,
+    /// the state at its start. A failed step is not swapped in, so the
+    /// buffers keep the last good state.
+    pub spare_state: (Vec<Vector<D>>, Vec<Vector<D>>),
     /// The next step is the first of the run.
     pub first_step: bool,
     /// Open space or a periodic box (fixed when the simulation is built).

@@ -332,16 +332,16 @@ pub(crate) fn integrate<L: PairLaw, const D: usize>(
     let n = packed.len();
     packed.total_force.resize(n, Vector::zeros());
     packed.drag_force.resize(n, Vector::zeros());
-    packed.last_good.0.resize(n, Vector::zeros());
-    packed.last_good.1.resize(n, Vector::zeros());
+    packed.spare_state.0.resize(n, Vector::zeros());
+    packed.spare_state.1.resize(n, Vector::zeros());
     let gathered = Gathered { sums: &packed.sums, drag: model.drag };
     let state = StepState {
-        position: &mut packed.position,
-        velocity: &mut packed.velocity,
+        position: &packed.position,
+        velocity: &packed.velocity,
+        next_position: &mut packed.spare_state.0,
+        next_velocity: &mut packed.spare_state.1,
         total_force: &mut packed.total_force,
         drag_force: &mut packed.drag_force,
-        // the state to go back to should the step fail, in slot order
-        kept: (&mut packed.last_good.0, &mut packed.last_good.1),
     };
     let result = advance(
         settings.integrator,
@@ -357,15 +357,16 @@ pub(crate) fn integrate<L: PairLaw, const D: usize>(
     );
     match result {
         Ok(()) => {
+            // the new state in, the state at the start of the step kept beside it
+            std::mem::swap(&mut packed.position, &mut packed.spare_state.0);
+            std::mem::swap(&mut packed.velocity, &mut packed.spare_state.1);
             packed.first_step = false;
             clock.step += 1;
             clock.time += settings.dt;
         }
         Err(v) => {
-            // the buffers go back to the last good state; the culprit's pair
-            // is read there, before the step that failed
-            std::mem::swap(&mut packed.position, &mut packed.last_good.0);
-            std::mem::swap(&mut packed.velocity, &mut packed.last_good.1);
+            // the buffers keep the state at the start of the failed step; the
+            // culprit's pair is read there
             let partner = deepest_neighbour(packed, &hood.list, v.index).map(|j| ParticleId(packed.id[j]));
             let hint = match v.quantity {
                 InstabilityQuantity::NonFinite => "a force or position became NaN or infinite; lower the time step",
