@@ -47,7 +47,11 @@ pub fn contact_sheet(tiles: &[SheetTile], columns: usize, tile_width: u32) -> Re
         .collect::<Result<_, _>>()?;
     let scaled_height = |p: &Pixmap| (f64::from(p.height()) * f64::from(tile_width) / f64::from(p.width())).ceil();
     let picture_h = pictures.iter().flatten().map(scaled_height).fold(f64::from(tile_width) * 0.5, f64::max) as u32;
-    let label_lines = tiles.iter().map(|t| t.label.len()).max().unwrap_or(0) as u32;
+    // a line longer than the tile continues on the next: a parameter's value
+    // (a JSON array, a kind table) is read whole
+    let per_line = (tile_width / (8 * TEXT_SCALE)).max(1) as usize;
+    let labels: Vec<Vec<String>> = tiles.iter().map(|t| wrapped(&t.label, per_line)).collect();
+    let label_lines = labels.iter().map(Vec::len).max().unwrap_or(0) as u32;
     let tile_h = label_lines * LINE + picture_h;
     let rows = tiles.len().div_ceil(columns) as u32;
     let columns_used = columns.min(tiles.len()) as u32;
@@ -55,11 +59,11 @@ pub fn contact_sheet(tiles: &[SheetTile], columns: usize, tile_width: u32) -> Re
     let height = rows * tile_h + (rows + 1) * GAP;
     let mut sheet = Pixmap::new(width, height).ok_or("contact sheet size out of range")?;
     sheet.fill(Color::WHITE);
-    for (k, (tile, picture)) in tiles.iter().zip(&pictures).enumerate() {
+    for (k, (label, picture)) in labels.iter().zip(&pictures).enumerate() {
         let (col, row) = ((k % columns) as u32, (k / columns) as u32);
         let left = GAP + col * (tile_width + GAP);
         let top = GAP + row * (tile_h + GAP);
-        for (line, text) in tile.label.iter().enumerate() {
+        for (line, text) in label.iter().enumerate() {
             draw_text(&mut sheet, text, left, top + line as u32 * LINE + 2, tile_width);
         }
         let picture_top = top + label_lines * LINE;
@@ -78,6 +82,21 @@ pub fn contact_sheet(tiles: &[SheetTile], columns: usize, tile_width: u32) -> Re
         }
     }
     sheet.encode_png().map_err(|e| e.to_string())
+}
+
+/// `label`'s lines cut into pieces of at most `per_line` characters.
+fn wrapped(label: &[String], per_line: usize) -> Vec<String> {
+    label
+        .iter()
+        .flat_map(|line| {
+            let chars: Vec<char> = line.chars().collect();
+            if chars.is_empty() {
+                vec![String::new()]
+            } else {
+                chars.chunks(per_line).map(|c| c.iter().collect()).collect()
+            }
+        })
+        .collect()
 }
 
 fn solid(rgb: [u8; 3]) -> Paint<'static> {
@@ -140,15 +159,19 @@ mod tests {
     }
 
     #[test]
-    fn labels_are_drawn_and_clipped() {
-        let tile = SheetTile { png: None, label: vec!["WWWWWWWWWWWWWWWWWWWW".into()] };
+    fn long_labels_continue_on_the_next_lines_within_the_tile() {
+        let tile = SheetTile { png: None, label: vec!["WWWWW".into(), "k".into()] };
         let sheet = Pixmap::decode_png(&contact_sheet(&[tile], 1, 32).unwrap()).unwrap();
-        let dark = (0..sheet.width())
-            .flat_map(|x| (0..LINE).map(move |y| (x, y + GAP)))
+        // two 16 px characters per 32 px line: "WW", "WW", "W", then "k";
+        // the grey placeholder (16 px, half the width) follows the four lines
+        assert_eq!(sheet.height(), 2 * GAP + 4 * LINE + 16);
+        let dark: Vec<(u32, u32)> = (0..sheet.width())
+            .flat_map(|x| (0..sheet.height()).map(move |y| (x, y)))
             .filter(|&(x, y)| sheet.pixel(x, y).unwrap().red() == 0)
-            .map(|(x, _)| x)
-            .max();
-        // two 16 px characters fit in 32 px; nothing is drawn beyond the tile
-        assert!(dark.is_some_and(|x| x < GAP + 32), "{dark:?}");
+            .collect();
+        assert!(dark.iter().all(|&(x, _)| x < GAP + 32), "nothing is drawn beyond the tile");
+        let line_of = |y: u32| (y - GAP) / LINE;
+        let lines: std::collections::BTreeSet<u32> = dark.iter().map(|&(_, y)| line_of(y)).collect();
+        assert_eq!(lines, (0..4).collect(), "text on each of the four lines");
     }
 }
