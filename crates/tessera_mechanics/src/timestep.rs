@@ -303,7 +303,8 @@ fn pair_contacts<L: PairLaw, const D: usize>(
     let image = needs_image(p, list, i);
     for &j in list.forward(i) {
         let j = j as usize;
-        let Some((c_ij, c_ji, _)) = table.pair_packed(p.kind[i], p.kind[j], Relation::of(p.cell[i], p.cell[j])) else {
+        let Some((c_ij, c_ji, mirrored)) = table.pair_packed(p.kind[i], p.kind[j], Relation::of(p.cell[i], p.cell[j]))
+        else {
             continue;
         };
         let kj = p.kind[j] as usize;
@@ -312,12 +313,20 @@ fn pair_contacts<L: PairLaw, const D: usize>(
         let d = p.position[j] - p.position[i];
         let r = if image { p.boundary.separation(d) } else { d }.norm();
         let alpha = ri + rj - r + scene.overlap_margin;
-        let r_star = equivalent_radius(ri, rj);
-        if me.mobile() && alpha >= -law.range(c_ij) {
-            window.at(i).add(law.max_stiffness(c_ij, alpha, r_star), couplings[ki * kinds + kj], j);
+        let to_i = me.mobile() && alpha >= -law.range(c_ij);
+        let to_j = other.mobile() && alpha >= -law.range(c_ji);
+        if !(to_i || to_j) {
+            continue;
         }
-        if other.mobile() && alpha >= -law.range(c_ji) {
-            window.at(j).add(law.max_stiffness(c_ji, alpha, r_star), couplings[kj * kinds + ki], i);
+        let r_star = equivalent_radius(ri, rj);
+        // equal coefficients both ways: one evaluation serves both sides
+        let k_ij = if to_i || mirrored { law.max_stiffness(c_ij, alpha, r_star) } else { 0.0 };
+        if to_i {
+            window.at(i).add(k_ij, couplings[ki * kinds + kj], j);
+        }
+        if to_j {
+            let k_ji = if mirrored { k_ij } else { law.max_stiffness(c_ji, alpha, r_star) };
+            window.at(j).add(k_ji, couplings[kj * kinds + ki], i);
         }
     }
 }
