@@ -2,15 +2,14 @@
 
 use bevy_ecs::{change_detection::DetectChangesMut, schedule::Schedule, world::World};
 use tessera_core::{
-    ContactForce, Force, InstabilityError, Kind, KindId, KindRegistry, PackSlot, Particle, ParticleId, Position,
-    Radius, Real, Vector, Velocity,
+    InstabilityError, Kind, KindId, KindRegistry, Particle, ParticleId, Position, Radius, Real, Vector, Velocity,
 };
 use tessera_mechanics::{CriticalStep, PairLaw, Wall, WallReaction};
 
 use crate::{
     builder::critical_source_text,
     resources::{Clock, Halt, Model, Neighbourhood, Packed, Settings, WallSet},
-    systems::copy_to_components,
+    systems::{WritebackData, copy_to_components},
 };
 
 /// Why a step failed.
@@ -189,13 +188,7 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
             return;
         }
         self.world.resource_scope(|world, mut packed: bevy_ecs::world::Mut<Packed<D>>| {
-            let mut query = world.query::<(
-                &PackSlot,
-                &mut Position<D>,
-                &mut Velocity<D>,
-                Option<&mut Force<D>>,
-                Option<&mut ContactForce>,
-            )>();
+            let mut query = world.query::<WritebackData<D>>();
             copy_to_components(&packed, query.iter_mut(world));
             packed.bypass_change_detection().components_stale = false;
         });

@@ -5,9 +5,9 @@
 //! the pair passes run on the packed buffers.
 
 use bevy_ecs::{
-    change_detection::{DetectChangesMut, Mut},
+    change_detection::DetectChangesMut,
     entity::Entity,
-    query::{Changed, Or},
+    query::{Changed, Or, QueryItem},
     system::{ParamSet, Query, Res, ResMut},
 };
 use tessera_core::{
@@ -406,32 +406,20 @@ fn deepest_neighbour<const D: usize>(packed: &Packed<D>, list: &VerletList, i: u
         .map(|(j, _)| j)
 }
 
-/// The components [`copy_to_components`] writes.
-pub(crate) type WritebackItem<'a, const D: usize> = (
-    &'a PackSlot,
-    Mut<'a, Position<D>>,
-    Mut<'a, Velocity<D>>,
-    Option<Mut<'a, Force<D>>>,
-    Option<Mut<'a, ContactForce>>,
+/// The components [`copy_to_components`] writes, as a query.
+pub(crate) type WritebackData<const D: usize> = (
+    &'static PackSlot,
+    &'static mut Position<D>,
+    &'static mut Velocity<D>,
+    Option<&'static mut Force<D>>,
+    Option<&'static mut ContactForce>,
 );
-
-type WritebackQuery<'w, 's, const D: usize> = Query<
-    'w,
-    's,
-    (
-        &'static PackSlot,
-        &'static mut Position<D>,
-        &'static mut Velocity<D>,
-        Option<&'static mut Force<D>>,
-        Option<&'static mut ContactForce>,
-    ),
->;
 
 /// Copies the advanced state back into the components when something in the
 /// step may read them (rules, a user's systems). Otherwise the copy waits
 /// until `Sim` hands out component data ([`Packed::components_stale`]): a
 /// scene that asked for nothing between steps pays for no copy.
-pub(crate) fn writeback<const D: usize>(mut packed: ResMut<Packed<D>>, mut particles: WritebackQuery<D>) {
+pub(crate) fn writeback<const D: usize>(mut packed: ResMut<Packed<D>>, mut particles: Query<WritebackData<D>>) {
     if packed.watch_changes {
         copy_to_components(&packed, particles.iter_mut());
     } else {
@@ -442,9 +430,9 @@ pub(crate) fn writeback<const D: usize>(mut packed: ResMut<Packed<D>>, mut parti
 /// Copies positions, velocities, forces and contact forces from the buffers
 /// into the components, without marking them changed: the next pack copies
 /// only what others change.
-pub(crate) fn copy_to_components<'a, const D: usize>(
+pub(crate) fn copy_to_components<'w, 's, const D: usize>(
     packed: &Packed<D>,
-    particles: impl Iterator<Item = WritebackItem<'a, D>>,
+    particles: impl Iterator<Item = QueryItem<'w, 's, WritebackData<D>>>,
 ) {
     for (slot, mut x, mut v, force, contact) in particles {
         let s = slot.0 as usize;
