@@ -183,7 +183,7 @@ pub(crate) fn needs_image<const D: usize>(p: &PackedParticles<D>, list: &VerletL
 /// Where a pair's coefficients come from: the law's table by kinds and
 /// relation, or one set shared by every pair, which reads no partner's kind
 /// or cell.
-trait PairCoefficients<C> {
+pub(crate) trait PairCoefficients<C> {
     /// The coefficients for the force on `i` (kind `ki`, cell `ci`) from `j`,
     /// for the force on `j` from `i`, and whether the two are equal; `None`
     /// when the pair does not interact.
@@ -191,7 +191,7 @@ trait PairCoefficients<C> {
 }
 
 /// Coefficients by kinds and relation, from the table.
-struct Lookup<'a, L: PairLaw>(&'a InteractionTable<L>);
+pub(crate) struct Lookup<'a, L: PairLaw>(pub(crate) &'a InteractionTable<L>);
 
 impl<L: PairLaw> PairCoefficients<L::Coefficients> for Lookup<'_, L> {
     #[inline]
@@ -208,7 +208,7 @@ impl<L: PairLaw> PairCoefficients<L::Coefficients> for Lookup<'_, L> {
 }
 
 /// The one set of coefficients of a scene whose pairs all share it.
-struct Uniform<'a, C>(&'a C);
+pub(crate) struct Uniform<'a, C>(pub(crate) &'a C);
 
 impl<C> PairCoefficients<C> for Uniform<'_, C> {
     #[inline]

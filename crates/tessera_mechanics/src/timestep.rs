@@ -19,7 +19,11 @@ use serde::{Deserialize, Serialize};
 use tessera_core::{KindId, Real};
 use tessera_spatial::{Absorb, CHUNK, VerletList, Window, for_each_pair};
 
-use crate::{InteractionTable, PackedParticles, PairLaw, Relation, Wall, kernel::needs_image, law::equivalent_radius};
+use crate::{
+    InteractionTable, PackedParticles, PairLaw, Relation, Wall,
+    kernel::{Lookup, PairCoefficients, Uniform, needs_image},
+    law::equivalent_radius,
+};
 
 /// Whether the dynamics are second order (inertial) or first order (overdamped).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -218,7 +222,14 @@ pub fn configuration_critical_step<L: PairLaw, const D: usize>(
     let couplings: Vec<Option<Real>> =
         (0..kinds * kinds).map(|k| coupling(dynamics, &scene.inertia[k / kinds], &scene.inertia[k % kinds])).collect();
     let mut rows = vec![Contacts::default(); p.len()];
-    for_each_pair(list, &mut rows, |i, window| pair_contacts(law, table, &couplings, p, list, scene, i, window));
+    match table.uniform() {
+        Some(c) => for_each_pair(list, &mut rows, |i, window| {
+            pair_contacts(law, &Uniform(c), &couplings, p, list, scene, i, window)
+        }),
+        None => for_each_pair(list, &mut rows, |i, window| {
+            pair_contacts(law, &Lookup(table), &couplings, p, list, scene, i, window)
+        }),
+    }
     let per_chunk: Vec<CriticalStep> = rows
         .par_chunks(CHUNK)
         .enumerate()
@@ -228,10 +239,17 @@ pub fn configuration_critical_step<L: PairLaw, const D: usize>(
             })
         })
         .collect();
-    per_chunk.into_iter().fold(CriticalStep::unconstrained(), CriticalStep::min)
+    let mut critical = per_chunk.into_iter().fold(CriticalStep::unconstrained(), CriticalStep::min);
+    if let CriticalSource::Particle { index, partner } = &mut critical.source {
+        *partner = stiffest_partner(law, table, p, list, scene, *index);
+    }
+    critical
 }
 
-/// What the Gershgorin bounds need of one particle's contacts.
+/// What the Gershgorin bounds need of one particle's contacts. The stiffest
+/// partner is not tracked here: which one it is, a branch per pair could not
+/// predict, and only the particle that sets the step needs it
+/// ([`stiffest_partner`]).
 #[derive(Clone, Copy, Debug, Default)]
 struct Contacts {
     /// Contacts with particles and walls.
@@ -243,20 +261,15 @@ struct Contacts {
     /// Over mobile partners, the sum of `coupling`: `1 / sqrt(m_I m_J)`
     /// (inertial) or `1 / sqrt(g_I g_J)` with `g = beta + gamma` (overdamped).
     coupling: Real,
-    /// The stiffest listed partner and its stiffness.
-    partner: Option<(Real, u32)>,
 }
 
 impl Contacts {
-    fn add(&mut self, k: Real, coupling: Option<Real>, partner: usize) {
+    fn add(&mut self, k: Real, coupling: Option<Real>) {
         self.count += 1;
         self.stiffness += k;
         if let Some(c) = coupling {
             self.coupled_stiffness += k * c;
             self.coupling += c;
-        }
-        if self.partner.is_none_or(|(best, _)| k > best) {
-            self.partner = Some((k, partner as u32));
         }
     }
 }
@@ -267,11 +280,6 @@ impl Absorb for Contacts {
         self.stiffness += other.stiffness;
         self.coupled_stiffness += other.coupled_stiffness;
         self.coupling += other.coupling;
-        if let Some((k, j)) = other.partner
-            && self.partner.is_none_or(|(best, _)| k > best)
-        {
-            self.partner = Some((k, j));
-        }
     }
 }
 
@@ -288,7 +296,7 @@ fn coupling(dynamics: Dynamics, me: &KindInertia, other: &KindInertia) -> Option
 #[allow(clippy::too_many_arguments)]
 fn pair_contacts<L: PairLaw, const D: usize>(
     law: &L,
-    table: &InteractionTable<L>,
+    coefficients: &impl PairCoefficients<L::Coefficients>,
     couplings: &[Option<Real>],
     p: &PackedParticles<D>,
     list: &VerletList,
@@ -296,39 +304,91 @@ fn pair_contacts<L: PairLaw, const D: usize>(
     i: usize,
     window: &mut Window<Contacts>,
 ) {
-    let ri = p.radius[i];
-    let ki = p.kind[i] as usize;
-    let me = scene.inertia[ki];
+    let (ki, ci) = (p.kind[i], p.cell[i]);
     let kinds = scene.inertia.len();
     let image = needs_image(p, list, i);
+    let mut mine = Contacts::default();
     for &j in list.forward(i) {
         let j = j as usize;
-        let Some((c_ij, c_ji, mirrored)) = table.pair_packed(p.kind[i], p.kind[j], Relation::of(p.cell[i], p.cell[j]))
-        else {
+        let Some(pair) = coefficients.pair(p.kind, p.cell, ki, ci, j) else {
             continue;
         };
-        let kj = p.kind[j] as usize;
-        let other = scene.inertia[kj];
-        let rj = p.radius[j];
         let d = p.position[j] - p.position[i];
-        let r = if image { p.boundary.separation(d) } else { d }.norm();
-        let alpha = ri + rj - r + scene.overlap_margin;
-        let to_i = me.mobile() && alpha >= -law.range(c_ij);
-        let to_j = other.mobile() && alpha >= -law.range(c_ji);
-        if !(to_i || to_j) {
-            continue;
+        let r2 = if image { p.boundary.separation(d) } else { d }.norm_squared();
+        let kj = p.kind[j] as usize;
+        let (k_ij, k_ji) = pair_stiffness(law, pair, p, scene, i, j, r2);
+        if let Some(k) = k_ij {
+            mine.add(k, couplings[ki as usize * kinds + kj]);
         }
-        let r_star = equivalent_radius(ri, rj);
-        // equal coefficients both ways: one evaluation serves both sides
-        let k_ij = if to_i || mirrored { law.max_stiffness(c_ij, alpha, r_star) } else { 0.0 };
-        if to_i {
-            window.at(i).add(k_ij, couplings[ki * kinds + kj], j);
-        }
-        if to_j {
-            let k_ji = if mirrored { k_ij } else { law.max_stiffness(c_ji, alpha, r_star) };
-            window.at(j).add(k_ji, couplings[kj * kinds + ki], i);
+        if let Some(k) = k_ji {
+            window.at(j).add(k, couplings[kj * kinds + ki as usize]);
         }
     }
+    window.at(i).absorb(&mine);
+}
+
+/// The tangent stiffness a listed pair at squared distance `r2` gives `i`
+/// and `j`: for each side that is mobile and within its range, with every
+/// overlap deepened by the scene's margin. The range is tested on `r2`, so a
+/// pair out of range costs no square root.
+#[inline]
+fn pair_stiffness<L: PairLaw, const D: usize>(
+    law: &L,
+    (c_ij, c_ji, mirrored): (&L::Coefficients, &L::Coefficients, bool),
+    p: &PackedParticles<D>,
+    scene: &SceneExtent<D>,
+    i: usize,
+    j: usize,
+    r2: Real,
+) -> (Option<Real>, Option<Real>) {
+    let (ri, rj) = (p.radius[i], p.radius[j]);
+    // alpha >= -range, as r <= contact + margin + range
+    let near = ri + rj + scene.overlap_margin;
+    let within = |range: Real| near + range >= 0.0 && r2 <= (near + range) * (near + range);
+    let range_ij = law.range(c_ij);
+    let to_i = scene.inertia[p.kind[i] as usize].mobile() && within(range_ij);
+    let to_j = scene.inertia[p.kind[j] as usize].mobile() && within(if mirrored { range_ij } else { law.range(c_ji) });
+    if !(to_i || to_j) {
+        return (None, None);
+    }
+    let alpha = near - r2.sqrt();
+    let r_star = equivalent_radius(ri, rj);
+    // equal coefficients both ways: one evaluation serves both sides
+    let k_ij = (to_i || mirrored).then(|| law.max_stiffness(c_ij, alpha, r_star));
+    let k_ji = if mirrored { k_ij } else { to_j.then(|| law.max_stiffness(c_ji, alpha, r_star)) };
+    (k_ij.filter(|_| to_i), k_ji.filter(|_| to_j))
+}
+
+/// The listed neighbour of `i` that gives it the largest tangent stiffness
+/// (the first of equals, by ascending index), for the message of the
+/// particle that sets the step. Its partners are its own forward ones and
+/// the particles within the forward span before it that list it.
+fn stiffest_partner<L: PairLaw, const D: usize>(
+    law: &L,
+    table: &InteractionTable<L>,
+    p: &PackedParticles<D>,
+    list: &VerletList,
+    scene: &SceneExtent<D>,
+    i: usize,
+) -> Option<usize> {
+    let n = list.len();
+    let owners = (1..list.forward_span().min(n)).map(|gap| (i + n - gap) % n);
+    let backward = owners.filter(|&j| list.forward(j).contains(&(i as u32)));
+    let forward = list.forward(i).iter().map(|&j| j as usize);
+    let lookup = Lookup(table);
+    let mut best: Option<(Real, usize)> = None;
+    for j in forward.chain(backward) {
+        let Some(pair) = lookup.pair(p.kind, p.cell, p.kind[i], p.cell[i], j) else {
+            continue;
+        };
+        let r2 = p.boundary.separation(p.position[j] - p.position[i]).norm_squared();
+        if let (Some(k), _) = pair_stiffness(law, pair, p, scene, i, j, r2)
+            && best.is_none_or(|(most, first)| k > most || (k == most && j < first))
+        {
+            best = Some((k, j));
+        }
+    }
+    best.map(|(_, j)| j)
 }
 
 /// The bound of one particle from its particle contacts and its walls.
@@ -372,8 +432,7 @@ fn particle_critical_step<L: PairLaw, const D: usize>(
             if lambda > 0.0 { 2.0 / lambda } else { Real::INFINITY }
         }
     };
-    let partner = contacts.partner.map(|(_, j)| j as usize);
-    CriticalStep { dt, source: CriticalSource::Particle { index: i, partner } }
+    CriticalStep { dt, source: CriticalSource::Particle { index: i, partner: None } }
 }
 
 #[cfg(test)]
@@ -389,6 +448,57 @@ mod tests {
             let dt = lagged_damping_limit(1.0, 2.0 * xi);
             assert!((dt - expected).abs() <= 1e-12 * expected, "xi {xi}: {dt}");
         }
+    }
+
+    /// Five C particles in a row, without attraction (only contacts are
+    /// stiff), the pair (1, 2) pressed deepest: the stiffest partner of 2 is
+    /// 1, which lists the pair (a backward pair for 2), and the particle that
+    /// sets the step names its own stiffest partner.
+    #[test]
+    fn the_particle_that_sets_the_step_names_its_stiffest_partner() {
+        use crate::{InteractionSpec, PaperLaw};
+        use tessera_core::{Boundary, CellId, KindRegistry, Vector};
+        let paper = KindRegistry::paper();
+        let mut kinds = KindRegistry::empty();
+        let mut c = paper.get(paper.id("C").unwrap()).clone();
+        (c.attraction_force, c.influence_radius, c.attraction_stiffness) = (0.0, 0.0, 0.0);
+        let (radius, mass) = (c.radius, c.mass);
+        kinds.register(c).unwrap();
+        let law = PaperLaw::default();
+        let table = InteractionTable::build(&law, &kinds, &InteractionSpec::all_pairs(&["C"])).unwrap();
+        // gaps between centres: 1.9 R, 1.5 R (the deepest), 1.95 R, 1.9 R
+        let at = [0.0, 1.9, 3.4, 5.35, 7.25];
+        let x: Vec<Vector<2>> = at.iter().map(|&a| Vector::<2>::new(a * radius, 0.0)).collect();
+        let reach = 2.0 * radius + table.max_range();
+        let list = VerletList::build(&x, reach, 0.0, |_, _| Some(reach));
+        let n = x.len();
+        let v = vec![Vector::<2>::zeros(); n];
+        let (r, kind) = (vec![radius; n], vec![0u16; n]);
+        let cell = vec![CellId::NONE_PACKED; n];
+        let id: Vec<u64> = (0..n as u64).collect();
+        let p = PackedParticles {
+            position: &x,
+            velocity: &v,
+            radius: &r,
+            kind: &kind,
+            cell: &cell,
+            id: &id,
+            boundary: Boundary::Open,
+        };
+        assert!(list.forward(1).contains(&2) && !list.forward(2).contains(&1), "particle 1 owns the deepest pair");
+        let scene = SceneExtent {
+            max_radius: &[],
+            inertia: &[KindInertia { mass, drag: 0.0, medium_drag: 0.0 }],
+            walls: &[],
+            overlap_cap: 0.5,
+            overlap_margin: 0.0,
+        };
+        let step = configuration_critical_step(&law, &table, Dynamics::Inertial, &p, &list, &scene, 0.0);
+        assert_eq!(stiffest_partner(&law, &table, &p, &list, &scene, 2), Some(1), "a backward pair");
+        assert_eq!(stiffest_partner(&law, &table, &p, &list, &scene, 1), Some(2), "a forward pair");
+        assert_eq!(stiffest_partner(&law, &table, &p, &list, &scene, 4), Some(3));
+        // 1 and 2 share the deepest contact; 1's other contact is the deeper
+        assert_eq!(step.source, CriticalSource::Particle { index: 1, partner: Some(2) });
     }
 
     #[test]

@@ -212,9 +212,15 @@ fn list_on_grid<L: PairLaw, const D: usize>(
     let (kind, radius, table) = (&packed.kind, &packed.radius, &model.table);
     // the old list goes first: the peak memory of a rebuild is one list, not two
     hood.list = VerletList::default();
-    hood.list = VerletList::build_with_grid(grid, &packed.position, settings.skin, |i, j| {
-        table.pair_range(kind[i], kind[j]).map(|gap| radius[i] + radius[j] + gap)
-    });
+    hood.list = if table.uniform().is_some() {
+        // one set of coefficients: every pair interacts, to one gap
+        let gap = table.max_range();
+        VerletList::build_with_grid(grid, &packed.position, settings.skin, |i, j| Some(radius[i] + radius[j] + gap))
+    } else {
+        VerletList::build_with_grid(grid, &packed.position, settings.skin, |i, j| {
+            table.pair_range(kind[i], kind[j]).map(|gap| radius[i] + radius[j] + gap)
+        })
+    };
     hood.tracker.record(&packed.position, &packed.radius);
 }
 

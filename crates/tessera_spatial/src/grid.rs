@@ -160,30 +160,47 @@ impl<const D: usize> CellGrid<D> {
     /// in a periodic box), each cell once.
     #[inline]
     pub fn for_each_adjacent_cell(&self, c: [usize; D], mut visit: impl FnMut(usize)) {
-        // per axis, the (at most 3) distinct coordinates of the block
-        let mut axis = [[0usize; 3]; D];
+        self.for_each_adjacent_cell_shifted(c, |cell, _| visit(cell));
+    }
+
+    /// [`Self::for_each_adjacent_cell`], with each cell the shift that takes
+    /// a member's position to its image beside `c`: `-L` along an axis where
+    /// the block wraps from the first cell to the last, `+L` the other way,
+    /// zero elsewhere. The shift is the image only where the axis has at
+    /// least three cells ([`Self::images_by_cell`]).
+    #[inline]
+    fn for_each_adjacent_cell_shifted(&self, c: [usize; D], mut visit: impl FnMut(usize, Vector<D>)) {
+        // per axis, the (at most 3) distinct coordinates of the block and their shifts
+        let mut axis = [[(0usize, 0.0); 3]; D];
         let mut count = [0usize; D];
         for d in 0..D {
             let n = self.dims[d];
-            if self.periodic.is_some() && n < 3 {
-                count[d] = n;
-                for (k, slot) in axis[d].iter_mut().take(n).enumerate() {
-                    *slot = k;
+            match self.periodic {
+                Some(_) if n < 3 => {
+                    count[d] = n;
+                    for (k, slot) in axis[d].iter_mut().take(n).enumerate() {
+                        *slot = (k, 0.0);
+                    }
                 }
-            } else if self.periodic.is_some() {
-                axis[d] = [if c[d] == 0 { n - 1 } else { c[d] - 1 }, c[d], if c[d] + 1 == n { 0 } else { c[d] + 1 }];
-                count[d] = 3;
-            } else {
-                let (lo, hi) = (c[d].saturating_sub(1), (c[d] + 1).min(n - 1));
-                count[d] = hi - lo + 1;
-                for (k, slot) in axis[d].iter_mut().take(count[d]).enumerate() {
-                    *slot = lo + k;
+                Some(l) => {
+                    let below = if c[d] == 0 { (n - 1, -l[d]) } else { (c[d] - 1, 0.0) };
+                    let above = if c[d] + 1 == n { (0, l[d]) } else { (c[d] + 1, 0.0) };
+                    axis[d] = [below, (c[d], 0.0), above];
+                    count[d] = 3;
+                }
+                None => {
+                    let (lo, hi) = (c[d].saturating_sub(1), (c[d] + 1).min(n - 1));
+                    count[d] = hi - lo + 1;
+                    for (k, slot) in axis[d].iter_mut().take(count[d]).enumerate() {
+                        *slot = (lo + k, 0.0);
+                    }
                 }
             }
         }
         let mut pick = [0usize; D];
         loop {
-            visit(self.linear(std::array::from_fn(|d| axis[d][pick[d]])));
+            let cell = self.linear(std::array::from_fn(|d| axis[d][pick[d]].0));
+            visit(cell, Vector::<D>::from_fn(|d, _| axis[d][pick[d]].1));
             let mut d = D;
             loop {
                 if d == 0 {
@@ -205,6 +222,45 @@ impl<const D: usize> CellGrid<D> {
     pub fn adjacent_cells(&self, c: [usize; D], out: &mut Vec<usize>) {
         out.clear();
         self.for_each_adjacent_cell(c, |cell| out.push(cell));
+    }
+
+    /// The cells of [`Self::adjacent_cells`] with their image shifts (see
+    /// [`Self::images_by_cell`]), into `out` (cleared first).
+    pub fn adjacent_cells_shifted(&self, c: [usize; D], out: &mut Vec<(usize, Vector<D>)>) {
+        out.clear();
+        self.for_each_adjacent_cell_shifted(c, |cell, shift| out.push((cell, shift)));
+    }
+
+    /// Whether the shifts of [`Self::adjacent_cells_shifted`] give minimum
+    /// images for these positions: in open space always; in a periodic box
+    /// when every axis has at least three cells (so a cell side is at most a
+    /// third of the box) and every position lies inside the box, as after a
+    /// wrap. A separation shorter than a cell side is then `x_j + shift - x_i`
+    /// for the adjacent cell `j` lies in, with no image to search for.
+    ///
+    /// ```
+    /// use tessera_core::{Boundary, Vector};
+    /// use tessera_spatial::CellGrid;
+    /// let b = Boundary::Periodic { origin: Vector::<2>::zeros(), lengths: Vector::<2>::new(10.0, 10.0) };
+    /// let x: Vec<Vector<2>> = vec![[0.5, 5.0].into(), [9.5, 5.0].into()];
+    /// let grid = CellGrid::build_in(&x, 2.0, &b);
+    /// assert!(grid.images_by_cell(&x));
+    /// let mut cells = Vec::new();
+    /// grid.adjacent_cells_shifted(grid.cell_of(&x[0]), &mut cells);
+    /// let beside = grid.linear(grid.cell_of(&x[1]));
+    /// let (_, shift) = cells.iter().find(|(c, _)| *c == beside).unwrap();
+    /// assert_eq!(x[1] + shift - x[0], Vector::<2>::new(-1.0, 0.0));
+    /// // a position outside the box has no image by cell
+    /// assert!(!grid.images_by_cell(&[[10.5, 5.0].into()]));
+    /// ```
+    pub fn images_by_cell(&self, positions: &[Vector<D>]) -> bool {
+        match self.periodic {
+            None => true,
+            Some(l) => {
+                self.dims.iter().all(|&n| n >= 3)
+                    && positions.par_iter().all(|x| (0..D).all(|d| (0.0..l[d]).contains(&(x[d] - self.origin[d]))))
+            }
+        }
     }
 
     /// The permutation that sorts particles by (cell, then `key`): applied to the

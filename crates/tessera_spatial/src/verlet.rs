@@ -84,6 +84,7 @@ impl VerletList {
         F: Fn(usize, usize) -> Option<Real> + Sync,
     {
         let n = positions.len();
+        let by_cell = grid.images_by_cell(positions);
         let chunks: Vec<(Vec<u32>, Vec<u32>, usize)> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|chunk| {
@@ -94,7 +95,6 @@ impl VerletList {
                 let mut span = 1;
                 let mut cells = AdjacentCells::default();
                 for i in start..end {
-                    let before = found.len();
                     let reach = forward_reach(n, i);
                     let forward = |j: usize| (1..=reach).contains(&cyclic_gap(n, i, j));
                     // a cell whose members (ascending) all lie outside i's
@@ -103,12 +103,11 @@ impl VerletList {
                         (last > i && first <= i + reach) || (i + reach >= n && first <= i + reach - n)
                     };
                     let adjacent = cells.around(grid, &positions[i]);
-                    for_each_neighbour(grid, positions, skin, &range, i, adjacent, may_hold, forward, |j| {
+                    let search = Search { grid, positions, skin, by_cell };
+                    search.neighbours(&range, i, adjacent, may_hold, forward, |j| {
+                        span = span.max(cyclic_gap(n, i, j as usize) + 1);
                         found.push(j)
                     });
-                    for &j in &found[before..] {
-                        span = span.max(cyclic_gap(n, i, j as usize) + 1);
-                    }
                     ends.push(found.len() as u32);
                 }
                 found.shrink_to_fit();
@@ -149,12 +148,13 @@ impl VerletList {
         F: Fn(usize, usize) -> Option<Real> + Sync,
     {
         let grid = CellGrid::build_in(positions, max_range + skin, boundary);
+        let search = Search { grid: &grid, positions, skin, by_cell: grid.images_by_cell(positions) };
         (0..positions.len())
             .into_par_iter()
             .map_init(AdjacentCells::default, |cells, i| {
                 let mut n = 0;
                 let adjacent = cells.around(&grid, &positions[i]);
-                for_each_neighbour(&grid, positions, skin, &range, i, adjacent, |_, _| true, |j| j != i, |_| n += 1);
+                search.neighbours(&range, i, adjacent, |_, _| true, |j| j != i, |_| n += 1);
                 n
             })
             .sum()
@@ -294,61 +294,76 @@ fn cyclic_gap(n: usize, i: usize, j: usize) -> usize {
     if j >= i { j - i } else { j + n - i }
 }
 
-/// The cells adjacent to the last cell asked about, kept while consecutive
-/// particles (sorted by cell) ask about the same one.
+/// The cells adjacent to the last cell asked about, with their image shifts
+/// ([`CellGrid::adjacent_cells_shifted`]), kept while consecutive particles
+/// (sorted by cell) ask about the same one.
 #[derive(Default)]
-struct AdjacentCells {
+struct AdjacentCells<const D: usize> {
     cell: Option<usize>,
-    adjacent: Vec<usize>,
+    adjacent: Vec<(usize, Vector<D>)>,
 }
 
-impl AdjacentCells {
-    fn around<const D: usize>(&mut self, grid: &CellGrid<D>, x: &Vector<D>) -> &[usize] {
+impl<const D: usize> AdjacentCells<D> {
+    fn around(&mut self, grid: &CellGrid<D>, x: &Vector<D>) -> &[(usize, Vector<D>)] {
         let c = grid.cell_of(x);
         let linear = grid.linear(c);
         if self.cell != Some(linear) {
-            grid.adjacent_cells(c, &mut self.adjacent);
+            grid.adjacent_cells_shifted(c, &mut self.adjacent);
             self.cell = Some(linear);
         }
         &self.adjacent
     }
 }
 
-/// Calls `found(j)` for every `j` in the `adjacent` cells of particle `i`'s
-/// cell that passes `keep` (tested first: it is the cheaper test) and lies
-/// within `range(i, j) + skin` of `i`, in the grid's cell order. A cell is
-/// skipped whole when `may_hold(first, last)`, given its first and last
-/// (smallest and largest) member, says none of its members can pass `keep`.
-#[allow(clippy::too_many_arguments)]
-#[inline]
-fn for_each_neighbour<const D: usize, F>(
-    grid: &CellGrid<D>,
-    positions: &[Vector<D>],
+/// The search for one particle's neighbours on a grid.
+struct Search<'a, const D: usize> {
+    grid: &'a CellGrid<D>,
+    positions: &'a [Vector<D>],
     skin: Real,
-    range: &F,
-    i: usize,
-    adjacent: &[usize],
-    may_hold: impl Fn(usize, usize) -> bool,
-    keep: impl Fn(usize) -> bool,
-    mut found: impl FnMut(u32),
-) where
-    F: Fn(usize, usize) -> Option<Real>,
-{
-    let xi = positions[i];
-    for &cell in adjacent {
-        let members = grid.members(cell);
-        match (members.first(), members.last()) {
-            (Some(&first), Some(&last)) if may_hold(first as usize, last as usize) => {}
-            _ => continue,
-        }
-        for &j in members {
-            let j_index = j as usize;
-            if !keep(j_index) {
-                continue;
+    /// Whether each adjacent cell's shift gives the minimum image
+    /// ([`CellGrid::images_by_cell`]); otherwise every separation searches
+    /// for its image.
+    by_cell: bool,
+}
+
+impl<const D: usize> Search<'_, D> {
+    /// Calls `found(j)` for every `j` in the `adjacent` cells of particle
+    /// `i`'s cell that passes `keep` (tested first: it is the cheaper test)
+    /// and lies within `range(i, j) + skin` of `i`, in the grid's cell order.
+    /// A cell is skipped whole when `may_hold(first, last)`, given its first
+    /// and last (smallest and largest) member, says none of its members can
+    /// pass `keep`.
+    #[inline]
+    fn neighbours<F>(
+        &self,
+        range: &F,
+        i: usize,
+        adjacent: &[(usize, Vector<D>)],
+        may_hold: impl Fn(usize, usize) -> bool,
+        keep: impl Fn(usize) -> bool,
+        mut found: impl FnMut(u32),
+    ) where
+        F: Fn(usize, usize) -> Option<Real>,
+    {
+        let xi = self.positions[i];
+        for &(cell, shift) in adjacent {
+            let members = self.grid.members(cell);
+            match (members.first(), members.last()) {
+                (Some(&first), Some(&last)) if may_hold(first as usize, last as usize) => {}
+                _ => continue,
             }
-            if let Some(r) = range(i, j_index) {
-                let reach = r + skin;
-                if grid.separation(positions[j_index] - xi).norm_squared() < reach * reach {
+            for &j in members {
+                let j_index = j as usize;
+                if !keep(j_index) {
+                    continue;
+                }
+                let Some(r) = range(i, j_index) else {
+                    continue;
+                };
+                let d = self.positions[j_index] - xi;
+                let d = if self.by_cell { d + shift } else { self.grid.separation(d) };
+                let reach = r + self.skin;
+                if d.norm_squared() < reach * reach {
                     found(j);
                 }
             }
