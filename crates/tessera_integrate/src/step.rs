@@ -166,11 +166,12 @@ fn check<const D: usize>(
             limit: Real::MAX,
         });
     }
-    let step = (after - before).norm();
-    (step > limit).then_some(GuardViolation {
+    // the square root only for a step that fails
+    let step2 = (after - before).norm_squared();
+    (step2 > limit * limit).then(|| GuardViolation {
         index: i,
         quantity: InstabilityQuantity::StepDisplacement,
-        value: step,
+        value: step2.sqrt(),
         limit,
     })
 }

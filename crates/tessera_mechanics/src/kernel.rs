@@ -9,7 +9,8 @@
 //!
 //! One loop is compiled per law and per combination of the `DRAG` and `CONTACT`
 //! switches, so a scene without drag or without contact-force output pays nothing
-//! for them. A scene whose pairs all share one set of coefficients reads no
+//! for them; a scene with neither gathers the pair force alone, 16 bytes a
+//! particle in 2D instead of 48 ([`PairSums`]). A scene whose pairs all share one set of coefficients reads no
 //! partner's kind or cell, and in a periodic box only the rows near a face
 //! take periodic images.
 
@@ -78,6 +79,151 @@ impl<const D: usize> Absorb for PairSum<D> {
     }
 }
 
+/// The pair (and wall) force on one particle, N: what a pass gathers when the
+/// scene needs nothing else.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairForce<const D: usize>(pub Vector<D>);
+
+impl<const D: usize> Default for PairForce<D> {
+    fn default() -> Self {
+        Self(Vector::zeros())
+    }
+}
+
+impl<const D: usize> Absorb for PairForce<D> {
+    fn absorb(&mut self, other: &Self) {
+        self.0 += other.0;
+    }
+}
+
+/// The sums of the last force pass, one per particle: the pair force alone
+/// when the scene needs neither the drag neighbourhood nor contact-force
+/// magnitudes, the whole [`PairSum`] otherwise. The pass and the integrator
+/// then move a third of the bytes through memory.
+///
+/// ```
+/// use tessera_core::Vector;
+/// use tessera_mechanics::kernel::PairSums;
+/// use tessera_mechanics::kernel::PairForce;
+/// let sums = PairSums::Force(vec![PairForce(Vector::<2>::new(1.0, 0.0))]);
+/// assert_eq!(sums.get(0).map(|s| (s.force.x, s.neighbours)), Some((1.0, 0)));
+/// assert_eq!(sums.contact(0), 0.0);
+/// assert!(sums.get(1).is_none());
+/// ```
+#[derive(Clone, Debug)]
+pub enum PairSums<const D: usize> {
+    /// The pair (and wall) force of each particle.
+    Force(Vec<PairForce<D>>),
+    /// Every sum of [`PairSum`].
+    Full(Vec<PairSum<D>>),
+}
+
+impl<const D: usize> Default for PairSums<D> {
+    fn default() -> Self {
+        Self::Force(Vec::new())
+    }
+}
+
+impl<const D: usize> PairSums<D> {
+    /// Number of particles summed.
+    pub fn len(&self) -> usize {
+        match self {
+            Self::Force(f) => f.len(),
+            Self::Full(s) => s.len(),
+        }
+    }
+
+    /// Whether no particle is summed.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The sums of particle `i` (the drag and contact sums zero when they were
+    /// not gathered); `None` past the end.
+    pub fn get(&self, i: usize) -> Option<PairSum<D>> {
+        match self {
+            Self::Force(f) => f.get(i).map(|&PairForce(force)| PairSum { force, ..PairSum::default() }),
+            Self::Full(s) => s.get(i).copied(),
+        }
+    }
+
+    /// The contact-force magnitude of particle `i` (zero when not gathered or
+    /// past the end), N.
+    pub fn contact(&self, i: usize) -> Real {
+        match self {
+            Self::Force(_) => 0.0,
+            Self::Full(s) => s.get(i).map_or(0.0, |s| s.contact),
+        }
+    }
+}
+
+/// What a pass gathers into for one particle: [`PairSum`], or the force
+/// alone ([`PairForce`]).
+pub(crate) trait Gather<const D: usize>: Absorb + Clone + Default + Send + Sync {
+    /// Adds one pair's force `push` (of magnitude `f` along the line of
+    /// centres, overlap `alpha`), with the partner's velocity for the drag.
+    fn add_side<const DRAG: bool, const CONTACT: bool>(
+        &mut self,
+        push: Vector<D>,
+        f: Real,
+        alpha: Real,
+        partner_velocity: &Vector<D>,
+    );
+
+    /// The force summed so far.
+    fn force_mut(&mut self) -> &mut Vector<D>;
+
+    /// The whole sum, where the drag and contact sums are gathered.
+    fn full_mut(&mut self) -> Option<&mut PairSum<D>>;
+}
+
+impl<const D: usize> Gather<D> for PairForce<D> {
+    #[inline]
+    fn add_side<const DRAG: bool, const CONTACT: bool>(&mut self, push: Vector<D>, _: Real, _: Real, _: &Vector<D>) {
+        self.0 += push;
+    }
+
+    #[inline]
+    fn force_mut(&mut self) -> &mut Vector<D> {
+        &mut self.0
+    }
+
+    #[inline]
+    fn full_mut(&mut self) -> Option<&mut PairSum<D>> {
+        None
+    }
+}
+
+impl<const D: usize> Gather<D> for PairSum<D> {
+    #[inline]
+    fn add_side<const DRAG: bool, const CONTACT: bool>(
+        &mut self,
+        push: Vector<D>,
+        f: Real,
+        alpha: Real,
+        partner_velocity: &Vector<D>,
+    ) {
+        self.force += push;
+        if CONTACT && alpha >= 0.0 {
+            self.contact += f.abs();
+        }
+        if DRAG {
+            self.velocity_sum += partner_velocity;
+            self.neighbours += 1;
+        }
+    }
+
+    #[inline]
+    fn force_mut(&mut self) -> &mut Vector<D> {
+        &mut self.force
+    }
+
+    #[inline]
+    fn full_mut(&mut self) -> Option<&mut PairSum<D>> {
+        Some(self)
+    }
+}
+
 /// Unit vector from `i` towards `j` (eq 3), and the distance. Coincident
 /// particles (distance zero, as right after a division) get a deterministic
 /// axis chosen by id, so they separate instead of producing NaN.
@@ -109,42 +255,62 @@ pub struct ForceModel<'a, L: PairLaw> {
     pub contact: bool,
 }
 
-/// Sums the pair forces on every particle into `out` (cleared first).
+/// Sums the pair forces on every particle into `out` (cleared first): the
+/// force alone when the model needs neither drag nor contact magnitudes.
 pub fn pair_forces<L: PairLaw, const D: usize>(
     model: &ForceModel<L>,
     p: &PackedParticles<D>,
     list: &VerletList,
-    out: &mut Vec<PairSum<D>>,
+    out: &mut PairSums<D>,
 ) {
-    if out.len() == p.len() {
-        out.par_chunks_mut(CHUNK).for_each(|sums| sums.fill(PairSum::default()));
-    } else {
-        out.clear();
-        out.resize(p.len(), PairSum::default());
-    }
     let (law, table) = (model.law, model.table);
     // one monomorphised loop per combination: a scene pays only for what it uses
-    match (model.drag, model.contact) {
-        (false, false) => gather::<L, D, false, false>(law, table, p, list, out),
-        (true, false) => gather::<L, D, true, false>(law, table, p, list, out),
-        (false, true) => gather::<L, D, false, true>(law, table, p, list, out),
-        (true, true) => gather::<L, D, true, true>(law, table, p, list, out),
+    if !(model.drag || model.contact) {
+        let mut forces = match std::mem::take(out) {
+            PairSums::Force(forces) => forces,
+            PairSums::Full(_) => Vec::new(),
+        };
+        gather::<L, D, PairForce<D>, false, false>(law, table, p, list, cleared(&mut forces, p.len()));
+        *out = PairSums::Force(forces);
+        return;
     }
+    let mut sums = match std::mem::take(out) {
+        PairSums::Full(sums) => sums,
+        PairSums::Force(_) => Vec::new(),
+    };
+    let cleared_sums = cleared(&mut sums, p.len());
+    match (model.drag, model.contact) {
+        (true, false) => gather::<L, D, PairSum<D>, true, false>(law, table, p, list, cleared_sums),
+        (false, _) => gather::<L, D, PairSum<D>, false, true>(law, table, p, list, cleared_sums),
+        (true, true) => gather::<L, D, PairSum<D>, true, true>(law, table, p, list, cleared_sums),
+    }
+    *out = PairSums::Full(sums);
 }
 
-fn gather<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool>(
+/// `values` at length `n`, every value reset to the default.
+fn cleared<T: Clone + Default + Send + Sync>(values: &mut Vec<T>, n: usize) -> &mut [T] {
+    if values.len() == n {
+        values.par_chunks_mut(CHUNK).for_each(|chunk| chunk.fill(T::default()));
+    } else {
+        values.clear();
+        values.resize(n, T::default());
+    }
+    values
+}
+
+fn gather<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, const CONTACT: bool>(
     law: &L,
     table: &InteractionTable<L>,
     p: &PackedParticles<D>,
     list: &VerletList,
-    out: &mut [PairSum<D>],
+    out: &mut [S],
 ) {
     match table.uniform() {
         Some(c) => {
-            for_each_pair(list, out, |i, window| row::<L, D, DRAG, CONTACT>(law, &Uniform(c), p, list, i, window))
+            for_each_pair(list, out, |i, window| row::<L, D, S, DRAG, CONTACT>(law, &Uniform(c), p, list, i, window))
         }
         None => {
-            for_each_pair(list, out, |i, window| row::<L, D, DRAG, CONTACT>(law, &Lookup(table), p, list, i, window))
+            for_each_pair(list, out, |i, window| row::<L, D, S, DRAG, CONTACT>(law, &Lookup(table), p, list, i, window))
         }
     }
 }
@@ -152,18 +318,18 @@ fn gather<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool>(
 /// The forward pass of particle `i`, taking periodic images only where `i`
 /// lies near a face of a periodic box ([`VerletList::image_margin`]).
 #[inline]
-fn row<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool>(
+fn row<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, const CONTACT: bool>(
     law: &L,
     coefficients: &impl PairCoefficients<L::Coefficients>,
     p: &PackedParticles<D>,
     list: &VerletList,
     i: usize,
-    window: &mut Window<PairSum<D>>,
+    window: &mut Window<S>,
 ) {
     if needs_image(p, list, i) {
-        forward_pass::<L, D, DRAG, CONTACT, true>(law, coefficients, p, list, i, window)
+        forward_pass::<L, D, S, DRAG, CONTACT, true>(law, coefficients, p, list, i, window)
     } else {
-        forward_pass::<L, D, DRAG, CONTACT, false>(law, coefficients, p, list, i, window)
+        forward_pass::<L, D, S, DRAG, CONTACT, false>(law, coefficients, p, list, i, window)
     }
 }
 
@@ -222,19 +388,19 @@ impl<C> PairCoefficients<C> for Uniform<'_, C> {
 /// coefficients), and the drag neighbourhood of eqs 8 and 11 to each side
 /// whose influence range the pair is within.
 #[inline]
-fn forward_pass<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: bool, const IMAGE: bool>(
+fn forward_pass<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, const CONTACT: bool, const IMAGE: bool>(
     law: &L,
     coefficients: &impl PairCoefficients<L::Coefficients>,
     p: &PackedParticles<D>,
     list: &VerletList,
     i: usize,
-    window: &mut Window<PairSum<D>>,
+    window: &mut Window<S>,
 ) {
     let xi = p.position[i];
     let ri = p.radius[i];
     let ki = p.kind[i];
     let ci = p.cell[i];
-    let mut mine = PairSum::<D>::default();
+    let mut mine = S::default();
     let lengths = match p.boundary {
         Boundary::Periodic { lengths, .. } => lengths,
         Boundary::Open => Vector::<D>::zeros(),
@@ -269,40 +435,20 @@ fn forward_pass<L: PairLaw, const D: usize, const DRAG: bool, const CONTACT: boo
             // one evaluation, equal and opposite (to_i == to_j here)
             let f = force(c_ij);
             let push = axis * (f * scale);
-            add_side::<D, DRAG, CONTACT>(&mut mine, push, f, alpha, &p.velocity[j]);
-            add_side::<D, DRAG, CONTACT>(window.at(j), -push, f, alpha, &p.velocity[i]);
+            mine.add_side::<DRAG, CONTACT>(push, f, alpha, &p.velocity[j]);
+            window.at(j).add_side::<DRAG, CONTACT>(-push, f, alpha, &p.velocity[i]);
             continue;
         }
         if to_i {
             let f = force(c_ij);
-            add_side::<D, DRAG, CONTACT>(&mut mine, axis * (f * scale), f, alpha, &p.velocity[j]);
+            mine.add_side::<DRAG, CONTACT>(axis * (f * scale), f, alpha, &p.velocity[j]);
         }
         if to_j {
             let f = force(c_ji);
-            add_side::<D, DRAG, CONTACT>(window.at(j), -(axis * (f * scale)), f, alpha, &p.velocity[i]);
+            window.at(j).add_side::<DRAG, CONTACT>(-(axis * (f * scale)), f, alpha, &p.velocity[i]);
         }
     }
     window.at(i).absorb(&mine);
-}
-
-/// Adds one pair's force `push` (of magnitude `f` along the line of centres)
-/// to a particle's sum, with the partner's velocity for the drag.
-#[inline]
-fn add_side<const D: usize, const DRAG: bool, const CONTACT: bool>(
-    sum: &mut PairSum<D>,
-    push: Vector<D>,
-    f: Real,
-    alpha: Real,
-    partner_velocity: &Vector<D>,
-) {
-    sum.force += push;
-    if CONTACT && alpha >= 0.0 {
-        sum.contact += f.abs();
-    }
-    if DRAG {
-        sum.velocity_sum += partner_velocity;
-        sum.neighbours += 1;
-    }
 }
 
 /// The relative drag of eq 11, `D_I = -beta_I (v_I - mean of v_J)`, from a gathered
@@ -361,12 +507,13 @@ mod tests {
         let p = PackedParticles { position: &x, velocity: &v, radius: &r, kind: &kind, cell: &cell, id: &id, boundary };
         let law = PaperLaw::default();
         let model = ForceModel { law: &law, table: &table, beta: &[0.0], drag: true, contact: true };
-        let mut fast = Vec::new();
+        let mut fast = PairSums::default();
         pair_forces(&model, &p, &list, &mut fast);
+        let PairSums::Full(fast) = fast else { panic!("drag and contact gather every sum") };
         // the general path: coefficients looked up per pair, every row imaged
         let mut general = vec![PairSum::default(); n];
         for_each_pair(&list, &mut general, |i, window| {
-            forward_pass::<PaperLaw, 2, true, true, true>(&law, &Lookup(&table), &p, &list, i, window)
+            forward_pass::<PaperLaw, 2, PairSum<2>, true, true, true>(&law, &Lookup(&table), &p, &list, i, window)
         });
         assert_eq!(fast, general);
         // the box is small enough that rows near its faces take images, and
@@ -376,6 +523,12 @@ mod tests {
         assert!(near > 0 && near < n, "{near} of {n} rows near a face");
         // and pairs across the faces do act
         assert!(fast.iter().all(|s| s.neighbours >= 4), "every particle has its lattice neighbours");
+        // without drag and contact output, the force alone, to the same bits
+        let bare = ForceModel { drag: false, contact: false, ..model };
+        let mut alone = PairSums::Full(Vec::new());
+        pair_forces(&bare, &p, &list, &mut alone);
+        let PairSums::Force(alone) = alone else { panic!("nothing but the force to gather") };
+        assert!(alone.iter().zip(&fast).all(|(a, s)| a.0 == s.force), "the same forces");
     }
 
     #[test]

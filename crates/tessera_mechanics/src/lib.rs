@@ -13,7 +13,7 @@ pub mod table;
 pub mod timestep;
 pub mod wall;
 
-pub use kernel::{ForceModel, PackedParticles, PairSum};
+pub use kernel::{ForceModel, PackedParticles, PairForce, PairSum, PairSums};
 pub use law::{AttractionUnits, PairLaw, PaperCoefficients, PaperLaw, PaperOverride};
 pub use table::{InteractionSpec, InteractionTable, PairSpec, Relation, RelationSelector};
 pub use timestep::{CriticalSource, CriticalStep, Dynamics};

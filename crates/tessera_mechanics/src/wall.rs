@@ -11,7 +11,10 @@ use serde::{Deserialize, Serialize};
 use tessera_core::{KindId, Real, Vector};
 use tessera_spatial::CHUNK;
 
-use crate::{InteractionTable, PackedParticles, PairLaw, PairSum, Relation, kernel::ForceModel};
+use crate::{
+    InteractionTable, PackedParticles, PairLaw, PairSums, Relation,
+    kernel::{ForceModel, Gather},
+};
 
 /// A plane wall or plate.
 ///
@@ -130,14 +133,36 @@ pub fn wall_forces<L: PairLaw, const D: usize>(
     walls: &[Wall<D>],
     t: Real,
     p: &PackedParticles<D>,
-    sums: &mut [PairSum<D>],
+    sums: &mut PairSums<D>,
 ) -> Vec<WallReaction<D>> {
-    let ForceModel { law, table, beta, drag, contact } = *model;
     if walls.is_empty() {
         return Vec::new();
     }
-    let partials: Vec<Vec<WallReaction<D>>> = sums
-        .par_chunks_mut(CHUNK)
+    let partials = match sums {
+        PairSums::Force(forces) => wall_partials(model, walls, t, p, forces),
+        PairSums::Full(sums) => wall_partials(model, walls, t, p, sums),
+    };
+    let mut total = vec![WallReaction::<D>::default(); walls.len()];
+    for chunk in partials {
+        for (t, r) in total.iter_mut().zip(chunk) {
+            t.contact += r.contact;
+            t.drag += r.drag;
+        }
+    }
+    total
+}
+
+/// The wall forces added to each particle's sum, and each chunk's share of
+/// the walls' reactions.
+fn wall_partials<L: PairLaw, const D: usize, S: Gather<D>>(
+    model: &ForceModel<L>,
+    walls: &[Wall<D>],
+    t: Real,
+    p: &PackedParticles<D>,
+    sums: &mut [S],
+) -> Vec<Vec<WallReaction<D>>> {
+    let ForceModel { law, table, beta, drag, contact } = *model;
+    sums.par_chunks_mut(CHUNK)
         .enumerate()
         .map(|(chunk, sums)| {
             let mut reactions = vec![WallReaction::<D>::default(); walls.len()];
@@ -151,20 +176,20 @@ pub fn wall_forces<L: PairLaw, const D: usize>(
                         continue;
                     };
                     let f = wall.normal * push;
-                    sum.force += f;
+                    *sum.force_mut() += f;
                     reactions[w].contact -= f;
-                    if contact && alpha >= 0.0 {
-                        sum.contact += f.norm();
+                    if let Some(full) = sum.full_mut().filter(|_| contact && alpha >= 0.0) {
+                        full.contact += f.norm();
                     }
                     if drag && wall.drag {
                         in_range.push(w);
                     }
                 }
-                if drag && !in_range.is_empty() {
-                    sum.neighbours += in_range.len() as u32;
-                    let per_neighbour = beta[p.kind[i] as usize] / sum.neighbours as Real;
+                if let Some(full) = sum.full_mut().filter(|_| drag && !in_range.is_empty()) {
+                    full.neighbours += in_range.len() as u32;
+                    let per_neighbour = beta[p.kind[i] as usize] / full.neighbours as Real;
                     for &w in &in_range {
-                        sum.velocity_sum += walls[w].velocity;
+                        full.velocity_sum += walls[w].velocity;
                         // eq 8 for J = the wall: D_IJ = -(beta_I / n_I)(v_I - v_J)
                         reactions[w].drag += (p.velocity[i] - walls[w].velocity) * per_neighbour;
                     }
@@ -172,13 +197,5 @@ pub fn wall_forces<L: PairLaw, const D: usize>(
             }
             reactions
         })
-        .collect();
-    let mut total = vec![WallReaction::<D>::default(); walls.len()];
-    for chunk in partials {
-        for (t, r) in total.iter_mut().zip(chunk) {
-            t.contact += r.contact;
-            t.drag += r.drag;
-        }
-    }
-    total
+        .collect()
 }

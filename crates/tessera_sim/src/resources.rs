@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use tessera_core::{Boundary, InstabilityError, KindRegistry, Real, Vector};
 use tessera_integrate::{Guard, Integrator, KindMotion};
 use tessera_mechanics::{
-    InteractionTable, PackedParticles, PairLaw, PairSum, Wall, WallReaction,
+    InteractionTable, PackedParticles, PairLaw, PairSums, Wall, WallReaction,
     timestep::{Dynamics, KindInertia},
 };
 use tessera_spatial::{SkinTracker, VerletList};
@@ -107,7 +107,7 @@ pub struct Packed<const D: usize> {
     /// External forces (empty when no particle has one), N.
     pub external: Vec<Vector<D>>,
     /// Gathered pair sums of the last force pass.
-    pub sums: Vec<PairSum<D>>,
+    pub sums: PairSums<D>,
     /// Total force at the last step, N.
     pub total_force: Vec<Vector<D>>,
     /// Drag part of the total force, N.

@@ -215,12 +215,15 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
     pub fn last_forces(&self) -> Vec<ForceBreakdown<D>> {
         let packed = self.world.resource::<Packed<D>>();
         let mut out: Vec<_> = (0..packed.total_force.len())
-            .map(|s| ForceBreakdown {
-                id: ParticleId(packed.id[s]),
-                pair: packed.sums[s].force,
-                drag: packed.drag_force[s],
-                total: packed.total_force[s],
-                neighbours: packed.sums[s].neighbours,
+            .map(|s| {
+                let sum = packed.sums.get(s).unwrap_or_default();
+                ForceBreakdown {
+                    id: ParticleId(packed.id[s]),
+                    pair: sum.force,
+                    drag: packed.drag_force[s],
+                    total: packed.total_force[s],
+                    neighbours: sum.neighbours,
+                }
             })
             .collect();
         out.sort_by_key(|f| f.id);

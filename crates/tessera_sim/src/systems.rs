@@ -16,7 +16,7 @@ use tessera_core::{
 };
 use tessera_integrate::{GatheredForces, StepState, advance};
 use tessera_mechanics::{
-    CriticalSource, CriticalStep, ForceModel, PairLaw, PairSum, kernel,
+    CriticalSource, CriticalStep, ForceModel, PairLaw, PairSums, kernel,
     timestep::{SceneExtent, configuration_critical_step},
     wall::wall_forces,
 };
@@ -305,20 +305,27 @@ pub(crate) fn forces<L: PairLaw, const D: usize>(
 
 /// The gathered sums as the integrator reads them.
 struct Gathered<'a, const D: usize> {
-    sums: &'a [PairSum<D>],
+    sums: &'a PairSums<D>,
     drag: bool,
 }
 
 impl<const D: usize> GatheredForces<D> for Gathered<'_, D> {
     #[inline]
     fn pair_force(&self, i: usize) -> Vector<D> {
-        self.sums[i].force
+        match self.sums {
+            PairSums::Force(forces) => forces[i].0,
+            PairSums::Full(sums) => sums[i].force,
+        }
     }
 
     #[inline]
     fn neighbour_mean_velocity(&self, i: usize) -> Option<Vector<D>> {
-        let s = &self.sums[i];
-        (self.drag && s.neighbours > 0).then(|| s.velocity_sum / s.neighbours as Real)
+        match self.sums {
+            PairSums::Full(sums) if self.drag && sums[i].neighbours > 0 => {
+                Some(sums[i].velocity_sum / sums[i].neighbours as Real)
+            }
+            _ => None,
+        }
     }
 }
 
@@ -448,7 +455,7 @@ pub(crate) fn copy_to_components<'w, 's, const D: usize>(
             f.bypass_change_detection().0 = packed.total_force[s];
         }
         if let Some(mut c) = contact {
-            c.bypass_change_detection().0 = packed.sums[s].contact;
+            c.bypass_change_detection().0 = packed.sums.contact(s);
         }
     }
 }
