@@ -14,8 +14,10 @@
 //! the span, and is chosen to give each colour as many tasks as it can.
 //!
 //! A compact blob (a 3D spheroid with long interaction ranges) can have a
-//! forward span of half its particles: no colour then has two tasks. Such a
-//! pass splits the particles into [`LANES`] fixed blocks instead. Each block
+//! forward span of half its particles: no colour then has two tasks. And a
+//! colour of a few tasks keeps threads idle at its end (five tasks on two
+//! threads take three rounds). A pass whose colours would have fewer than
+//! [`LANES`] tasks splits the particles into [`LANES`] fixed blocks instead. Each block
 //! writes into a private buffer that covers what its particles reach, and the
 //! buffers are then absorbed into the values block by block, in block order.
 //! The buffers cost at most `LANES / 2 + 1` values per particle; the result
@@ -98,7 +100,7 @@ where
 {
     debug_assert_eq!(out.len(), list.len());
     let layout = Layout::new(out.len(), list.forward_span());
-    if layout.segments() == 1 && out.len() >= LANES * MIN_BLOCK {
+    if layout.tasks_per_colour() < LANES && out.len() >= LANES * MIN_BLOCK {
         return through_buffers(list.forward_span(), out, visit);
     }
     for colour in 0..layout.colours() {
@@ -180,6 +182,11 @@ impl Layout {
         self.bounds.len() - 1
     }
 
+    /// Tasks in each colour (one for a single segment).
+    fn tasks_per_colour(&self) -> usize {
+        self.segments() / self.colours()
+    }
+
     fn colours(&self) -> usize {
         (self.reach + 1).min(self.segments())
     }
@@ -245,6 +252,46 @@ mod tests {
             }
         });
         assert!(count.iter().all(|&c| c as usize == x.len() - 1));
+    }
+
+    /// A pass whose colours would hold five tasks goes through the private
+    /// buffers, and its floating-point sums are the same bits on one thread
+    /// and on two.
+    #[test]
+    fn a_pass_of_few_tasks_per_colour_goes_through_buffers_alike_on_any_thread_count() {
+        use tessera_core::Vector;
+        #[derive(Clone, Default)]
+        struct Sum(f64);
+        impl Absorb for Sum {
+            fn absorb(&mut self, other: &Self) {
+                self.0 += other.0;
+            }
+        }
+        // a line of 4000 points, each in range of the 399 on either side
+        let x: Vec<Vector<2>> = (0..4000).map(|k| [k as f64 * 0.01, 0.0].into()).collect();
+        let list = VerletList::build(&x, 3.995, 0.0, |_, _| Some(3.995));
+        let layout = Layout::new(x.len(), list.forward_span());
+        assert!((2..LANES).contains(&layout.tasks_per_colour()), "{layout:?}");
+        let pass = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let mut sums = vec![Sum::default(); x.len()];
+            pool.install(|| {
+                for_each_pair(&list, &mut sums, |i, window| {
+                    for &j in list.forward(i) {
+                        let term = 1.0 / (1.0 + (i as f64 - j as f64).abs());
+                        window.at(i).0 += term;
+                        window.at(j as usize).0 += term;
+                    }
+                })
+            });
+            sums.iter().map(|s| s.0.to_bits()).collect::<Vec<_>>()
+        };
+        assert_eq!(pass(1), pass(2));
+        // and they are the sums: the middle point has 399 partners each side
+        let middle = f64::from_bits(pass(2)[2000]);
+        let expected: f64 = (1..=399).map(|g| 2.0 / (1.0 + g as f64)).sum();
+        // 798 terms, each sum rounding by at most 2.2e-16 relative
+        assert!((middle - expected).abs() < 798.0 * f64::EPSILON * expected, "{middle} vs {expected}");
     }
 
     #[test]
