@@ -14,9 +14,8 @@
 //! partner's kind or cell, and in a periodic box only the rows near a face
 //! take periodic images.
 
-use rayon::prelude::*;
 use tessera_core::{Boundary, Real, Vector, boundary::near_image};
-use tessera_spatial::{Absorb, CHUNK, VerletList, Window, for_each_pair};
+use tessera_spatial::{Absorb, VerletList, Window, for_each_pair};
 
 use crate::{InteractionTable, PairLaw, Relation, law::equivalent_radius};
 
@@ -255,7 +254,7 @@ pub struct ForceModel<'a, L: PairLaw> {
     pub contact: bool,
 }
 
-/// Sums the pair forces on every particle into `out` (cleared first): the
+/// Sums the pair forces on every particle into `out` (reset first): the
 /// force alone when the model needs neither drag nor contact magnitudes.
 pub fn pair_forces<L: PairLaw, const D: usize>(
     model: &ForceModel<L>,
@@ -270,7 +269,7 @@ pub fn pair_forces<L: PairLaw, const D: usize>(
             PairSums::Force(forces) => forces,
             PairSums::Full(_) => Vec::new(),
         };
-        gather::<L, D, PairForce<D>, false, false>(law, table, p, list, cleared(&mut forces, p.len()));
+        gather::<L, D, PairForce<D>, false, false>(law, table, p, list, sized(&mut forces, p.len()));
         *out = PairSums::Force(forces);
         return;
     }
@@ -278,23 +277,18 @@ pub fn pair_forces<L: PairLaw, const D: usize>(
         PairSums::Full(sums) => sums,
         PairSums::Force(_) => Vec::new(),
     };
-    let cleared_sums = cleared(&mut sums, p.len());
+    let reset_sums = sized(&mut sums, p.len());
     match (model.drag, model.contact) {
-        (true, false) => gather::<L, D, PairSum<D>, true, false>(law, table, p, list, cleared_sums),
-        (false, _) => gather::<L, D, PairSum<D>, false, true>(law, table, p, list, cleared_sums),
-        (true, true) => gather::<L, D, PairSum<D>, true, true>(law, table, p, list, cleared_sums),
+        (true, false) => gather::<L, D, PairSum<D>, true, false>(law, table, p, list, reset_sums),
+        (false, _) => gather::<L, D, PairSum<D>, false, true>(law, table, p, list, reset_sums),
+        (true, true) => gather::<L, D, PairSum<D>, true, true>(law, table, p, list, reset_sums),
     }
     *out = PairSums::Full(sums);
 }
 
-/// `values` at length `n`, every value reset to the default.
-fn cleared<T: Clone + Default + Send + Sync>(values: &mut Vec<T>, n: usize) -> &mut [T] {
-    if values.len() == n {
-        values.par_chunks_mut(CHUNK).for_each(|chunk| chunk.fill(T::default()));
-    } else {
-        values.clear();
-        values.resize(n, T::default());
-    }
+/// `values` at length `n` (the pass resets each value as it starts).
+fn sized<T: Clone + Default>(values: &mut Vec<T>, n: usize) -> &mut [T] {
+    values.resize(n, T::default());
     values
 }
 

@@ -67,9 +67,12 @@ pub(crate) fn pack<const D: usize>(
         return;
     }
     let count = queries.p0().iter().len();
+    // a particle without a slot is one spawned since the last pack, which
+    // only systems besides the engine's or `Sim::world_mut` can have done
+    let outside = packed.watch_changes || packed.touched;
     let relayout = packed.layout_dirty
         || count != packed.len()
-        || queries.p0().iter().any(|(.., slot)| *slot == PackSlot::UNASSIGNED);
+        || (outside && queries.p0().iter().any(|(.., slot)| *slot == PackSlot::UNASSIGNED));
     let packed = &mut *packed;
     if relayout {
         let mut particles = queries.p0();

@@ -77,7 +77,10 @@ impl<T> Window<'_, T> {
 /// holding `out[i]` and the values of all of `i`'s forward partners
 /// ([`VerletList::forward`]). Particles run in ascending order within a
 /// segment; segments run in parallel, colour by colour. `out` has one value
-/// per particle of the list.
+/// per particle of the list; each starts from `T::default()` (the first
+/// colour's windows cover every value once and reset theirs as they start,
+/// so the reset takes no pass of its own) and ends with the terms `visit`
+/// added to it.
 ///
 /// ```
 /// use tessera_core::Vector;
@@ -85,7 +88,7 @@ impl<T> Window<'_, T> {
 /// let x: Vec<Vector<2>> = (0..1000).map(|k| [k as f64, 0.0].into()).collect();
 /// let list = VerletList::build(&x, 1.5, 0.0, |_, _| Some(1.5));
 /// // count each particle's neighbours from the pairs, both sides at once
-/// let mut count = vec![0u32; x.len()];
+/// let mut count = vec![7u32; x.len()]; // reset to 0 by the pass
 /// for_each_pair(&list, &mut count, |i, window| {
 ///     for &j in list.forward(i) {
 ///         *window.at(i) += 1;
@@ -105,6 +108,10 @@ where
     }
     for colour in 0..layout.colours() {
         layout.windows(out, colour).into_par_iter().for_each(|mut window| {
+            if colour == 0 {
+                // the first colour's windows partition the values
+                window.ahead.fill(T::default());
+            }
             for i in window.particles.clone() {
                 visit(i, &mut window);
             }
@@ -114,7 +121,7 @@ where
 
 /// The pass of a compact blob: [`LANES`] blocks, each into a private buffer
 /// covering its particles and the span after them (cyclically), absorbed
-/// into `out` in block order.
+/// into `out` (reset first) in block order.
 fn through_buffers<T>(span: usize, out: &mut [T], visit: impl Fn(usize, &mut Window<T>) + Sync)
 where
     T: Absorb + Clone + Default + Send + Sync,
@@ -139,6 +146,7 @@ where
     out.par_chunks_mut(MIN_SEGMENT).enumerate().for_each(|(c, values)| {
         for (offset, value) in values.iter_mut().enumerate() {
             let x = c * MIN_SEGMENT + offset;
+            *value = T::default();
             for (k, buffer) in buffers.iter().enumerate() {
                 let at = (x + n - bounds[k]) % n;
                 if at < buffer.len() {
