@@ -35,6 +35,9 @@ const MIN_SEGMENT: usize = 256;
 /// The most colours a pass is split into.
 const MAX_COLOURS: usize = 16;
 
+/// The fewest tasks per colour that a layout rounds down to an even count.
+const EVEN_FROM: usize = 8;
+
 /// The fixed number of blocks of a pass through private buffers.
 pub const LANES: usize = 8;
 
@@ -166,16 +169,20 @@ struct Layout {
 
 impl Layout {
     /// The layout with the most tasks per colour (the fewest colours on a
-    /// tie): `reach + 1` colours, a segment count that is a multiple of it,
-    /// and segments at least `span / reach` and [`MIN_SEGMENT`] long. One
+    /// tie), rounded down to an even count from [`EVEN_FROM`] tasks on:
+    /// `reach + 1` colours, a segment count that is a multiple of it, and
+    /// segments at least `span / reach` and [`MIN_SEGMENT`] long. One
     /// segment when no layout gives a colour two tasks.
     fn new(n: usize, span: usize) -> Self {
         let mut best = (1, 0, 0); // (tasks per colour, segments, reach)
         for reach in 1..MAX_COLOURS {
             let length = span.div_ceil(reach).max(MIN_SEGMENT);
             let segments = n / length;
-            let segments = segments - segments % (reach + 1);
+            // an even number of tasks, where there are enough to spare one:
+            // two (or four) threads then end a colour together
             let tasks = segments / (reach + 1);
+            let tasks = if tasks >= EVEN_FROM { tasks - tasks % 2 } else { tasks };
+            let segments = tasks * (reach + 1);
             if tasks > best.0 {
                 best = (tasks, segments, reach);
             }
@@ -227,9 +234,10 @@ mod tests {
     fn layouts_give_each_colour_the_most_tasks() {
         // too few particles for two tasks of a colour: one segment
         assert_eq!(Layout::new(300, 10), Layout { bounds: vec![0, 300], reach: 0 });
-        // a short span: reach 1, segments of MIN_SEGMENT, an even count
+        // a short span: reach 1, segments of MIN_SEGMENT; 39 fit, 19 tasks a
+        // colour, rounded down to 18
         let l = Layout::new(10_000, 100);
-        assert_eq!((l.reach, l.segments()), (1, 38));
+        assert_eq!((l.reach, l.segments()), (1, 36));
         // a span of a third of the particles (a compact 3D blob): a longer
         // reach splits it into more tasks than two segments could
         let l = Layout::new(15_000, 5_000);
@@ -237,6 +245,8 @@ mod tests {
         for (n, span) in [(10_000, 100), (15_000, 5_000), (1_000_000, 5_000)] {
             let l = Layout::new(n, span);
             assert!(l.segments().is_multiple_of(l.reach + 1));
+            let tasks = l.segments() / (l.reach + 1);
+            assert!(tasks < EVEN_FROM || tasks.is_multiple_of(2), "{l:?}");
             // the segments a task reaches ahead hold the whole span
             let shortest = l.bounds.windows(2).map(|w| w[1] - w[0]).min().unwrap();
             assert!(shortest * l.reach >= span && shortest >= MIN_SEGMENT, "{l:?}");
