@@ -19,6 +19,7 @@
 //! assert_eq!(sim.clock().step, 10);
 //! ```
 
+mod awake;
 mod builder;
 mod cell_sensing;
 mod resources;

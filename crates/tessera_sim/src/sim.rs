@@ -109,7 +109,9 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
     /// Runs `f` inside the simulation's thread pool. A driver that steps one
     /// step at a time (to write outputs between steps) enters the pool once
     /// this way instead of once per step, which on a small scene is a large
-    /// part of the step's cost (a thread hand-over each time).
+    /// part of the step's cost (a thread hand-over each time). The pool's
+    /// other threads are kept awake until `f` returns, taking work as soon
+    /// as a step offers it; they stay busy meanwhile, also while `f` writes.
     ///
     /// ```
     /// use tessera_core::{KindRegistry, Vector};
@@ -128,26 +130,30 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
     /// ```
     pub fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
         let pool = std::sync::Arc::clone(&self.pool);
-        pool.install(|| f(self))
+        pool.install(|| crate::awake::awake(|| f(self)))
     }
 
     /// Steps while `go(clock, steps taken so far)` holds, inside the
-    /// simulation's thread pool (entered once, not once per step).
+    /// simulation's thread pool (entered once, not once per step), with the
+    /// pool's other threads kept awake meanwhile ([`crate::awake`]).
     fn steps_while(&mut self, go: impl Fn(&Clock, u64) -> bool + Sync) -> Result<(), SimError> {
         let (world, schedule) = (&mut self.world, &mut self.schedule);
+        // the pool's other threads kept awake between the step's regions
         self.pool.install(|| {
-            let mut taken = 0;
-            loop {
-                if let Some(e) = &world.resource::<Halt>().0 {
-                    return Err(e.clone().into());
+            crate::awake::awake(|| {
+                let mut taken = 0;
+                loop {
+                    if let Some(e) = &world.resource::<Halt>().0 {
+                        return Err(e.clone().into());
+                    }
+                    if !go(world.resource::<Clock>(), taken) {
+                        return Ok(());
+                    }
+                    schedule.run(world);
+                    world.clear_trackers();
+                    taken += 1;
                 }
-                if !go(world.resource::<Clock>(), taken) {
-                    return Ok(());
-                }
-                schedule.run(world);
-                world.clear_trackers();
-                taken += 1;
-            }
+            })
         })
     }
 
