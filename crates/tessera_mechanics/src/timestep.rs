@@ -331,7 +331,7 @@ fn pair_contacts<L: PairLaw, const D: usize>(
 /// and `j`: for each side that is mobile and within its range, with every
 /// overlap deepened by the scene's margin. The range is tested on `r2`, so a
 /// pair out of range costs no square root.
-#[inline]
+#[inline(always)]
 fn pair_stiffness<L: PairLaw, const D: usize>(
     law: &L,
     (c_ij, c_ji, mirrored): (&L::Coefficients, &L::Coefficients, bool),

@@ -10,6 +10,7 @@ use bevy_ecs::{
     query::{Changed, Or, QueryItem},
     system::{ParamSet, Query, Res, ResMut},
 };
+use rayon::prelude::*;
 use tessera_core::{
     CellId, CellMember, ContactForce, ExternalForce, Force, InstabilityError, InstabilityQuantity, Kind, PackSlot,
     Particle, ParticleId, Position, Radius, Real, Vector, Velocity,
@@ -172,7 +173,7 @@ fn rebuild<L: PairLaw, const D: usize>(
         // into the box, so that separations stay within one box length of their
         // image until the next rebuild (the kernel's near image relies on it)
         let boundary = packed.boundary;
-        packed.position.iter_mut().for_each(|x| *x = boundary.wrap(*x));
+        packed.position.par_iter_mut().for_each(|x| *x = boundary.wrap(*x));
     }
     let mut grid = CellGrid::build_in(&packed.position, list_cell_size(packed, model, settings), &packed.boundary);
     let order = grid.reorder_spatially(&packed.id);
