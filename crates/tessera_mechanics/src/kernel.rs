@@ -10,9 +10,9 @@
 //! One loop is compiled per law and per combination of the `DRAG` and `CONTACT`
 //! switches, so a scene without drag or without contact-force output pays nothing
 //! for them; a scene with neither gathers the pair force alone, 16 bytes a
-//! particle in 2D instead of 48 ([`PairSums`]). A scene whose pairs all share one set of coefficients reads no
-//! partner's kind or cell, and in a periodic box only the rows near a face
-//! take periodic images.
+//! particle in 2D instead of 48 ([`PairSums`]). A scene whose pairs all share
+//! one set of coefficients reads no partner's kind or cell, and in a periodic
+//! box only the rows near a face take periodic images.
 
 use tessera_core::{Boundary, Real, Vector, boundary::near_image};
 use tessera_spatial::{Absorb, VerletList, Window, for_each_pair};
@@ -277,11 +277,14 @@ pub fn pair_forces<L: PairLaw, const D: usize>(
         PairSums::Full(sums) => sums,
         PairSums::Force(_) => Vec::new(),
     };
-    let reset_sums = sized(&mut sums, p.len());
-    match (model.drag, model.contact) {
-        (true, false) => gather::<L, D, PairSum<D>, true, false>(law, table, p, list, reset_sums),
-        (false, _) => gather::<L, D, PairSum<D>, false, true>(law, table, p, list, reset_sums),
-        (true, true) => gather::<L, D, PairSum<D>, true, true>(law, table, p, list, reset_sums),
+    let values = sized(&mut sums, p.len());
+    if !model.drag {
+        // contact magnitudes alone
+        gather::<L, D, PairSum<D>, false, true>(law, table, p, list, values)
+    } else if model.contact {
+        gather::<L, D, PairSum<D>, true, true>(law, table, p, list, values)
+    } else {
+        gather::<L, D, PairSum<D>, true, false>(law, table, p, list, values)
     }
     *out = PairSums::Full(sums);
 }

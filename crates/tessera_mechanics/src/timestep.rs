@@ -207,8 +207,41 @@ pub fn pair_type_critical_step<L: PairLaw, const D: usize>(
 /// mass-normalised stiffness (tangent stiffness at the current overlaps, each
 /// deepened by `scene.overlap_margin`) and drag
 /// matrices, combined through [`lagged_damping_limit`] (inertial) or `2 / lambda`
-/// (overdamped). Deterministic on any thread count.
+/// (overdamped), with the stiffest partner of the particle that sets the step
+/// named ([`name_stiffest_partner`]). Deterministic on any thread count.
 pub fn configuration_critical_step<L: PairLaw, const D: usize>(
+    law: &L,
+    table: &InteractionTable<L>,
+    dynamics: Dynamics,
+    p: &PackedParticles<D>,
+    list: &VerletList,
+    scene: &SceneExtent<D>,
+    t: Real,
+) -> CriticalStep {
+    let mut critical = configuration_bound(law, table, dynamics, p, list, scene, t);
+    name_stiffest_partner(&mut critical, law, table, p, list, scene);
+    critical
+}
+
+/// Names the stiffest partner of the particle that sets `critical` (a
+/// [`configuration_bound`]), for a message about it.
+pub fn name_stiffest_partner<L: PairLaw, const D: usize>(
+    critical: &mut CriticalStep,
+    law: &L,
+    table: &InteractionTable<L>,
+    p: &PackedParticles<D>,
+    list: &VerletList,
+    scene: &SceneExtent<D>,
+) {
+    if let CriticalSource::Particle { index, partner } = &mut critical.source {
+        *partner = stiffest_partner(law, table, p, list, scene, *index);
+    }
+}
+
+/// [`configuration_critical_step`] without naming the partner (`partner` is
+/// `None`): for a caller that reads the step alone, as the re-check at a
+/// rebuild does until the step fails.
+pub fn configuration_bound<L: PairLaw, const D: usize>(
     law: &L,
     table: &InteractionTable<L>,
     dynamics: Dynamics,
@@ -239,11 +272,7 @@ pub fn configuration_critical_step<L: PairLaw, const D: usize>(
             })
         })
         .collect();
-    let mut critical = per_chunk.into_iter().fold(CriticalStep::unconstrained(), CriticalStep::min);
-    if let CriticalSource::Particle { index, partner } = &mut critical.source {
-        *partner = stiffest_partner(law, table, p, list, scene, *index);
-    }
-    critical
+    per_chunk.into_iter().fold(CriticalStep::unconstrained(), CriticalStep::min)
 }
 
 /// What the Gershgorin bounds need of one particle's contacts. The stiffest

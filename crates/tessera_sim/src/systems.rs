@@ -18,7 +18,7 @@ use tessera_core::{
 use tessera_integrate::{GatheredForces, StepState, advance};
 use tessera_mechanics::{
     CriticalSource, CriticalStep, ForceModel, PairLaw, PairSums, kernel,
-    timestep::{SceneExtent, configuration_critical_step},
+    timestep::{SceneExtent, configuration_bound, configuration_critical_step, name_stiffest_partner},
     wall::wall_forces,
 };
 use tessera_spatial::{CellGrid, VerletList};
@@ -149,16 +149,22 @@ pub(crate) fn neighbours<L: PairLaw, const D: usize>(
         return;
     }
     rebuild(&mut packed, &mut hood, &model, &settings, &mut slots);
-    if let Some(safety) = settings.adaptive_safety {
-        let critical = configuration_step(&packed, &hood.list, &model, &settings, &walls, clock.time);
+    let adaptive = settings.adaptive_safety;
+    let recheck = settings.recheck_critical && !settings.allow_above_critical;
+    if adaptive.is_none() && !recheck {
+        return;
+    }
+    let (view, scene) = (packed.view(), scene_extent(&model, &settings, &walls));
+    // the step alone; the partner is named only for a step that fails
+    let mut critical =
+        configuration_bound(&model.law, &model.table, settings.dynamics(), &view, &hood.list, &scene, clock.time);
+    if let Some(safety) = adaptive {
         if critical.dt.is_finite() {
             settings.dt = safety * critical.dt;
         }
-    } else if settings.recheck_critical && !settings.allow_above_critical {
-        let critical = configuration_step(&packed, &hood.list, &model, &settings, &walls, clock.time);
-        if settings.dt > critical.dt {
-            halt.0 = Some(time_step_error(&packed, &clock, &settings, &critical));
-        }
+    } else if settings.dt > critical.dt {
+        name_stiffest_partner(&mut critical, &model.law, &model.table, &view, &hood.list, &scene);
+        halt.0 = Some(time_step_error(&packed, &clock, &settings, &critical));
     }
 }
 
@@ -235,7 +241,8 @@ fn list_cell_size<L: PairLaw, const D: usize>(packed: &Packed<D>, model: &Model<
     2.0 * max_radius + model.table.max_range() + settings.skin
 }
 
-/// The configuration estimate of the critical step for the packed state.
+/// The configuration estimate of the critical step for the packed state,
+/// with the stiffest partner of the particle that sets it.
 pub(crate) fn configuration_step<L: PairLaw, const D: usize>(
     packed: &Packed<D>,
     list: &VerletList,
@@ -244,15 +251,24 @@ pub(crate) fn configuration_step<L: PairLaw, const D: usize>(
     walls: &WallSet<D>,
     time: Real,
 ) -> CriticalStep {
-    let scene = SceneExtent {
+    let scene = scene_extent(model, settings, walls);
+    configuration_critical_step(&model.law, &model.table, settings.dynamics(), &packed.view(), list, &scene, time)
+}
+
+/// What the configuration estimate needs of the scene.
+fn scene_extent<'a, L: PairLaw, const D: usize>(
+    model: &'a Model<L>,
+    settings: &Settings,
+    walls: &'a WallSet<D>,
+) -> SceneExtent<'a, D> {
+    SceneExtent {
         max_radius: &[],
         inertia: &model.inertia,
         walls: &walls.walls,
         overlap_cap: settings.overlap_cap,
         // an adaptive step must hold until the next rebuild
         overlap_margin: if settings.adaptive_safety.is_some() { settings.skin } else { 0.0 },
-    };
-    configuration_critical_step(&model.law, &model.table, settings.dynamics(), &packed.view(), list, &scene, time)
+    }
 }
 
 fn time_step_error<const D: usize>(

@@ -84,7 +84,7 @@ impl VerletList {
         F: Fn(usize, usize) -> Option<Real> + Sync,
     {
         let n = positions.len();
-        let by_cell = grid.images_by_cell(positions);
+        let search = Search { grid, positions, skin, by_cell: grid.images_by_cell(positions) };
         let chunks: Vec<(Vec<u32>, Vec<u32>, usize)> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|chunk| {
@@ -102,8 +102,7 @@ impl VerletList {
                     let may_hold = |first: usize, last: usize| {
                         (last > i && first <= i + reach) || (i + reach >= n && first <= i + reach - n)
                     };
-                    let adjacent = cells.around(grid, &positions[i]);
-                    let search = Search { grid, positions, skin, by_cell };
+                    let adjacent = cells.around(grid, &search.positions[i]);
                     search.neighbours(&range, i, adjacent, may_hold, forward, |j| {
                         span = span.max(cyclic_gap(n, i, j as usize) + 1);
                         found.push(j)
