@@ -43,3 +43,24 @@ fn restore_continues_bit_for_bit_2d() {
 fn restore_continues_bit_for_bit_3d() {
     resumes_exactly::<3>(Integrator::PaperVerlet);
 }
+
+/// A run that changed its masses (a protocol phase's `mass_scale`) saves the
+/// scale with its state: the restored run has the same masses and step, and
+/// continues bit for bit.
+#[test]
+fn a_state_saved_after_a_mass_change_resumes_bit_for_bit() {
+    let mut whole = scene::<2>(2, Integrator::PaperVerlet);
+    whole.run_steps(60).unwrap();
+    whole.set_mass_scale(30.0).unwrap();
+    whole.run_steps(60).unwrap();
+    let saved = whole.save_state();
+    let reread: SimState<2> = serde_json::from_str(&serde_json::to_string(&saved).unwrap()).unwrap();
+    whole.run_steps(300).unwrap();
+
+    let mut resumed = scene::<2>(1, Integrator::PaperVerlet);
+    resumed.restore_state(&reread).unwrap();
+    assert_eq!((resumed.mass_scale(), resumed.kinds()), (30.0, whole.kinds()));
+    resumed.run_steps(300).unwrap();
+    assert_eq!(resumed.dt(), whole.dt());
+    assert_eq!(bits(&resumed.positions()), bits(&whole.positions()));
+}

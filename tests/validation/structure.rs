@@ -76,3 +76,38 @@ fn edits_are_thread_independent_and_survive_a_checkpoint() {
     assert_eq!(bits(&mut resumed), bits(&mut whole));
     assert_eq!(bits(&mut resumed), bits(&mut one));
 }
+
+/// A particle spawned almost on top of another stiffens the contacts beyond
+/// the step: the re-check at the step's rebuild halts the run before any
+/// force is taken. The error names the new particle, and the state (the new
+/// particle included) can still be read, on the path that writes components
+/// every step (a rule is present) and on the one that copies them on demand.
+#[test]
+fn a_step_halted_by_a_spawned_particle_leaves_a_readable_state() {
+    for with_rule in [true, false] {
+        // undamped and repulsive only, so that the step is the stiffness's: ten times the capped
+        // overlap gives sqrt(10) times the Hertz stiffness, a critical step
+        // 0.56 times as long, against a step at 0.9
+        let mut kinds = KindRegistry::paper();
+        let c = kinds.id("C").unwrap();
+        let mut params = kinds.get(c).clone();
+        (params.drag, params.attraction_force, params.attraction_stiffness) = (0.0, 0.0, 0.0);
+        kinds.update(c, params).unwrap();
+        let mut b = SimBuilder::<2>::new().kinds(kinds).threads(1).time_step(TimeStepPolicy::auto(0.9));
+        for i in 0..6 {
+            b.add_particle(ParticleSpec::new(c, Vector::<2>::new(0.45e-6 * i as f64, 0.0)));
+        }
+        if with_rule {
+            b.add_systems(TesseraSet::Rules, || {});
+        }
+        let mut sim = b.build().unwrap();
+        sim.run_steps(3).unwrap();
+        let near = ParticleSpec::new(c, Vector::<2>::new(0.45e-6 + 1e-9, 0.0));
+        sim.world_mut().resource_mut::<Edits<2>>().spawn(ParticleId(1), near);
+        let err = sim.step().unwrap_err().to_string();
+        assert!(err.contains("above the critical step") && err.contains("particle 6 paired with particle 1"), "{err}");
+        let ids: Vec<u64> = sim.particles().iter().map(|p| p.id.0).collect();
+        assert_eq!(ids, vec![0, 1, 2, 3, 4, 5, 6]);
+        assert!(sim.last_forces().len() <= 7);
+    }
+}

@@ -7,7 +7,11 @@ use std::{fmt::Write, path::Path};
 use tessera_core::KindId;
 use tessera_scene::Scene;
 
-use crate::{error::CliError, run::expected_steps, scene_io};
+use crate::{
+    error::CliError,
+    run::{expected_steps, phase_time_steps},
+    scene_io,
+};
 
 /// Checks the scene and returns the report text.
 pub fn check(path: &Path, sets: &[String], seed: Option<u64>) -> Result<String, CliError> {
@@ -62,14 +66,21 @@ fn report<const D: usize>(scene: &Scene) -> Result<String, CliError> {
     if let Some(line) = resolution_line(scene.numerics.resolution) {
         let _ = writeln!(out, "{line}");
     }
-    let steps = expected_steps(&plan, sim.walls(), dt);
-    let mut total = 0u64;
-    for (p, n) in plan.phases.iter().zip(&steps) {
+    let dts = phase_time_steps(&mut sim, &plan)?;
+    let steps = expected_steps(&plan, sim.walls(), &dts);
+    let (mut total, mut simulated) = (0u64, 0.0);
+    for ((p, n), phase_dt) in plan.phases.iter().zip(&steps).zip(&dts) {
         total = total.saturating_add(*n);
+        simulated += *n as f64 * phase_dt;
         let shown = if *n == u64::MAX { "unbounded".to_string() } else { n.to_string() };
-        let _ = writeln!(out, "  phase `{}`: about {shown} steps", p.name);
+        let masses = if p.mass_scale == 1.0 {
+            String::new()
+        } else {
+            format!(" (masses x{}, dt {phase_dt:.4e} s)", p.mass_scale)
+        };
+        let _ = writeln!(out, "  phase `{}`: about {shown} steps{masses}", p.name);
     }
-    let _ = writeln!(out, "expected steps: about {total} ({:.4e} s simulated)", total as f64 * dt);
+    let _ = writeln!(out, "expected steps: about {total} ({simulated:.4e} s simulated)");
     let entries = sim.neighbour_entries();
     let n = plan.particle_count.max(1);
     let _ = writeln!(out, "neighbour entries: {entries} ({:.1} per particle)", entries as f64 / n as f64);

@@ -427,15 +427,34 @@ fn write_picture<const D: usize>(sim: &mut Sim<D, PaperLaw>, plan: &Plan<D>, pat
     write_atomic(path, &png).map_err(|e| io(path, e))
 }
 
-/// Expected steps of each phase at time step `dt`. A compression stop counts
-/// the wall's travel since t = 0, so a phase that continues a compression
-/// begun in an earlier one takes only the remaining travel.
-pub fn expected_steps<const D: usize>(plan: &Plan<D>, walls: &[tessera_mechanics::Wall<D>], dt: Real) -> Vec<u64> {
+/// Each phase's time step: the step chosen at set-up, or the one chosen
+/// for the phase's mass scale (`protocol[i].mass_scale`).
+pub fn phase_time_steps<const D: usize>(sim: &mut Sim<D, PaperLaw>, plan: &Plan<D>) -> Result<Vec<Real>, CliError> {
+    let here = sim.mass_scale();
+    plan.phases
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            if p.mass_scale == here {
+                return Ok(sim.dt());
+            }
+            sim.time_step_at_mass_scale(p.mass_scale)
+                .map_err(|e| CliError::BadInput(format!("protocol[{i}].mass_scale: {e}")))
+        })
+        .collect()
+}
+
+/// Expected steps of each phase at its time step (`dts`, one per phase). A
+/// compression stop counts the wall's travel since t = 0, so a phase that
+/// continues a compression begun in an earlier one takes only the remaining
+/// travel.
+pub fn expected_steps<const D: usize>(plan: &Plan<D>, walls: &[tessera_mechanics::Wall<D>], dts: &[Real]) -> Vec<u64> {
     let mut velocity: Vec<Vector<D>> = walls.iter().map(|w| w.velocity).collect();
     let mut travel: Vec<Real> = vec![0.0; walls.len()];
     plan.phases
         .iter()
-        .map(|p| {
+        .zip(dts)
+        .map(|(p, &dt)| {
             for (w, v) in &p.wall_velocities {
                 velocity[*w] = *v;
             }
@@ -585,9 +604,11 @@ fn drive<const D: usize>(
         }
     }
 
+    // the step as the run starts (or resumes); each phase's own is in `phases`
     let dt = sim.dt();
+    let dts = phase_time_steps(sim, plan)?;
     let expected: u64 =
-        expected_steps(plan, &scene_walls(sim, scene), dt).iter().fold(0u64, |a, &b| a.saturating_add(b));
+        expected_steps(plan, &scene_walls(sim, scene), &dts).iter().fold(0u64, |a, &b| a.saturating_add(b));
     let bar = progress_bar(options.progress, expected, sim.clock().step);
     let mut failure: Option<SimError> = None;
     let (mut last_log, first_step) = (Instant::now(), sim.clock().step);
@@ -601,6 +622,10 @@ fn drive<const D: usize>(
             }
             phase_start_step = sim.clock().step;
             phase_start_time = sim.clock().time;
+            if phase.mass_scale != sim.mass_scale() {
+                sim.set_mass_scale(phase.mass_scale)
+                    .map_err(|e| CliError::BadInput(format!("protocol[{phase_index}].mass_scale: {e}")))?;
+            }
         }
         resumed_mid_phase = false;
         sim.set_phase(&phase.name);
@@ -684,6 +709,8 @@ fn drive<const D: usize>(
             "end_step": clock.step,
             "end_time_s": clock.time,
             "stopped_by": stopped_by,
+            "mass_scale": sim.mass_scale(),
+            "dt_s": sim.dt(),
             "metrics": at_end,
         }));
         phase_index += 1;

@@ -66,6 +66,12 @@ const CASES: &[(&str, &[&str], &str)] = &[
     ("negative skin", &["numerics.skin=-1"], "numerics.skin"),
     ("empty protocol", &["protocol=[]"], "protocol"),
     ("phase without a stop", &["protocol[0].stop={}"], "protocol[0].stop"),
+    ("negative phase mass scale", &["protocol[1].mass_scale=-1"], "protocol[1].mass_scale"),
+    (
+        "a fixed dt above a lighter phase's critical step",
+        &["numerics.time_step.dt=1e-5", "protocol[1].mass_scale=0.01"],
+        "protocol[1].mass_scale",
+    ),
     ("phase moving an unknown wall", &["protocol[1].walls={\"lid\": [0,-1]}"], "protocol[1].walls"),
     ("compression strain of 1.5", &["protocol[1].stop.compression.strain=1.5"], "protocol[1].stop.compression.strain"),
     ("compression by a wall that does not move", &["protocol[1].walls={}"], "protocol[1].stop.compression.wall"),

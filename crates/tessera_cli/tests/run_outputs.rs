@@ -130,8 +130,32 @@ fn read(dir: &Path, file: &str) -> Vec<u8> {
 
 #[test]
 fn resume_after_interruption_equals_the_uninterrupted_run() {
+    resumes_as_the_uninterrupted_run(&[]);
+}
+
+/// The first phase runs at twenty times the masses and is interrupted in its
+/// middle: the resumed run keeps its masses and step, and the second phase
+/// returns to the scene's.
+#[test]
+fn a_run_interrupted_in_a_heavier_phase_resumes_as_the_uninterrupted_run() {
+    let summary = resumes_as_the_uninterrupted_run(&["protocol[0].mass_scale=20"]);
+    let phases = summary["phases"].as_array().unwrap();
+    assert_eq!((phases[0]["mass_scale"].as_f64(), phases[1]["mass_scale"].as_f64()), (Some(20.0), Some(1.0)));
+    let (heavy, plain) = (phases[0]["dt_s"].as_f64().unwrap(), phases[1]["dt_s"].as_f64().unwrap());
+    // the step grows as the mass (drag-limited) or as its root (stiffness-limited)
+    assert!(heavy > 20f64.sqrt() * 0.999 * plain && heavy < 20.0 * 1.001 * plain, "{heavy} against {plain}");
+}
+
+/// Runs the small scene with `sets` whole, and again interrupted at its
+/// first checkpoint and resumed; asserts the two agree, and returns the
+/// whole run's summary.
+fn resumes_as_the_uninterrupted_run(sets: &[&str]) -> Value {
     let tmp = tempfile::tempdir().unwrap();
     let scene = write_scene(tmp.path(), "small.json", SMALL_SCENE);
+    let options = |scene: &Path, out: &Path| RunOptions {
+        sets: sets.iter().map(|s| s.to_string()).collect(),
+        ..options(scene, out)
+    };
     let whole = tmp.path().join("whole");
     run(&options(&scene, &whole), &AtomicBool::new(false)).unwrap();
 
@@ -168,6 +192,7 @@ fn resume_after_interruption_equals_the_uninterrupted_run() {
         let f = format!("frames/{k:06}.vtp");
         assert!(read(&whole, &f) == read(&parted, &f), "{f} differs after resume");
     }
+    a
 }
 
 #[test]

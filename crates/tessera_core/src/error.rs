@@ -52,7 +52,7 @@ impl fmt::Display for InstabilityQuantity {
 #[error(
     "simulation unstable at step {step} (t = {time:.6e} s): {quantity} for particle {particle:?}{partner} \
      (value {value:.6e}, limit {limit:.6e}){hint}",
-    partner = match .partner { Some(p) => format!(" paired with {p:?}"), None => String::new() },
+    partner = match .partner { Some(p) => format!(" paired with particle {}", p.0), None => String::new() },
     particle = .particle.0,
     hint = if .hint.is_empty() { String::new() } else { format!("; {}", .hint) }
 )]

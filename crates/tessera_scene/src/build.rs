@@ -134,6 +134,9 @@ pub struct PreparedPhase<const D: usize> {
     pub stop: PhaseStop,
     /// New wall velocities at the start of the phase, m/s.
     pub wall_velocities: Vec<(usize, Vector<D>)>,
+    /// The factor on the masses as built during the phase
+    /// (`protocol[i].mass_scale`, default 1).
+    pub mass_scale: Real,
 }
 
 /// How often an output is written, resolved.
@@ -706,10 +709,12 @@ fn phases<const D: usize>(scene: &Scene, walls: &[String]) -> Result<Vec<Prepare
                 Some(CompressionStop { wall, reference_length, strain: c.strain })
             }
         };
+        let mass_scale = phase.mass_scale.map_or(Ok(1.0), |m| positive(&format!("{path}.mass_scale"), m))?;
         out.push(PreparedPhase {
             name: phase.name.clone(),
             stop: PhaseStop { time, steps: stop.steps, compression },
             wall_velocities,
+            mass_scale,
         });
     }
     Ok(out)

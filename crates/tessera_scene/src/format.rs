@@ -694,6 +694,12 @@ pub struct Phase {
     /// `length_unit` per second. Walls not named keep their velocity.
     #[serde(default)]
     pub walls: BTreeMap<String, Vec<f64>>,
+    /// A factor on every kind's mass during this phase, on top of
+    /// `numerics.mass_scale` (default 1). Each particle keeps its momentum
+    /// as the phase starts, and the time step is chosen again. For slow
+    /// relaxations, such as spreading (`docs/accuracy.md`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_scale: Option<f64>,
 }
 
 /// Stop conditions of a phase; at least one is required, the first reached ends it.

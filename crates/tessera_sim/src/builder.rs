@@ -10,11 +10,8 @@ use serde::{Deserialize, Serialize};
 use tessera_core::{
     Boundary, CellId, KindId, KindRegistry, ParameterError, ParticleId, Real, Vector, math::assert_supported_dimension,
 };
-use tessera_integrate::{Guard, Integrator, KindMotion};
-use tessera_mechanics::{
-    CriticalStep, InteractionSpec, InteractionTable, PairLaw, PaperLaw, Wall,
-    timestep::{KindInertia, SceneExtent, pair_type_critical_step},
-};
+use tessera_integrate::{Guard, Integrator};
+use tessera_mechanics::{CriticalStep, InteractionSpec, InteractionTable, PairLaw, PaperLaw, Wall};
 use tessera_spatial::{SkinTracker, VerletList};
 
 use crate::{
@@ -24,6 +21,7 @@ use crate::{
     rules::{CurrentPhase, RuleBook, RuleRecord, RuleWhen, Seed},
     schedule::step_schedule,
     state::KeptResources,
+    step_choice::{StepChoice, choose_step},
     structure::{self, Edits, NextParticleId},
     systems,
 };
@@ -564,32 +562,26 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
                 }
             }
         }
-        let motion: Vec<KindMotion> = self
-            .kinds
-            .iter()
-            .map(|(_, k)| KindMotion {
-                inverse_mass: 1.0 / k.mass,
-                drag: k.drag,
-                medium_drag: k.medium_drag,
-                mobile: !k.fixed,
-            })
-            .collect();
-        let inertia: Vec<KindInertia> = self
-            .kinds
-            .iter()
-            .map(|(_, k)| KindInertia {
-                mass: if k.fixed { Real::INFINITY } else { k.mass },
-                drag: k.drag,
-                medium_drag: k.medium_drag,
-            })
-            .collect();
+        let (motion, inertia) = Model::<L>::motion_tables(&self.kinds);
+        let built_mass = self.kinds.iter().map(|(_, k)| k.mass).collect();
         let drag = self.kinds.iter().any(|(id, k)| present[id.index()].is_some() && k.drag > 0.0);
         let beta = self.kinds.iter().map(|(_, k)| k.drag).collect();
         let smallest = present.iter().flatten().copied().fold(Real::INFINITY, Real::min);
         let skin = self.skin.unwrap_or(if smallest.is_finite() { 0.3 * smallest } else { 0.0 });
 
         let mut world = World::new();
-        let model = Model { law: self.law, table, kinds: self.kinds, beta, motion, inertia, drag };
+        let model = Model {
+            law: self.law,
+            table,
+            kinds: self.kinds,
+            beta,
+            motion,
+            inertia,
+            drag,
+            built_mass,
+            mass_scale: 1.0,
+            present_radius: present,
+        };
         let settings = Settings {
             integrator: self.integrator,
             dt: 0.0,
@@ -599,31 +591,16 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
             track_contact: self.track_contact,
             recheck_critical: self.time_step.recheck,
             allow_above_critical: self.time_step.allow_above_critical,
-            adaptive_safety: match self.time_step.step {
-                TimeStep::Adaptive { safety } => Some(safety),
-                _ => None,
-            },
+            time_step: self.time_step.step,
         };
         for (n, p) in self.particles.iter().enumerate() {
             let radius = p.radius.unwrap_or(model.kinds.get(p.kind).radius);
             let p = ParticleSpec { position: self.boundary.wrap(p.position), ..p.clone() };
             structure::spawn_particle(&mut world, ParticleId(n as u64), &p, radius, self.track_contact);
         }
-        let pair_type = pair_type_critical_step(
-            &model.law,
-            &model.table,
-            settings.dynamics(),
-            &SceneExtent {
-                max_radius: &present,
-                inertia: &model.inertia,
-                walls: &self.walls,
-                overlap_cap: settings.overlap_cap,
-                overlap_margin: 0.0,
-            },
-        );
         world.insert_resource(WallSet { reactions: Vec::new(), walls: self.walls });
         if let Boundary::Periodic { lengths, .. } = &self.boundary {
-            let max_radius = present.iter().flatten().copied().fold(0.0, Real::max);
+            let max_radius = model.present_radius.iter().flatten().copied().fold(0.0, Real::max);
             let reach = 2.0 * max_radius + model.table.max_range() + skin;
             if let Some(d) = (0..D).find(|&d| lengths[d] < 2.0 * reach) {
                 return Err(ParameterError::new(
@@ -672,37 +649,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         ));
         world.resource_mut::<Settings>().recheck_critical = false;
         pool.install(|| prepare.run(&mut world));
-        let configuration = {
-            let packed = world.resource::<Packed<D>>();
-            let hood = world.resource::<Neighbourhood<D>>();
-            systems::configuration_step(
-                packed,
-                &hood.list,
-                world.resource::<Model<L>>(),
-                world.resource::<Settings>(),
-                world.resource::<WallSet<D>>(),
-                0.0,
-            )
-        };
-        let critical = match self.time_step.step {
-            TimeStep::Adaptive { .. } => configuration,
-            _ => pair_type.min(configuration),
-        };
-        let dt = match self.time_step.step {
-            TimeStep::Auto { safety } | TimeStep::Adaptive { safety } => {
-                if !critical.dt.is_finite() {
-                    return Err(BuildError::Unconstrained);
-                }
-                safety * critical.dt
-            }
-            TimeStep::Fixed { dt } => {
-                if dt > critical.dt && !self.time_step.allow_above_critical {
-                    let source_text = Sim::<D, L>::describe_source(&world, &critical);
-                    return Err(BuildError::AboveCritical { dt, critical: critical.dt, source_text });
-                }
-                dt
-            }
-        };
+        let StepChoice { critical, dt } = choose_step::<L, D>(&world)?;
         {
             let mut settings = world.resource_mut::<Settings>();
             settings.dt = dt;

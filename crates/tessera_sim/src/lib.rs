@@ -22,6 +22,7 @@
 mod awake;
 mod builder;
 mod cell_sensing;
+mod mass;
 mod resources;
 mod rules;
 mod schedule;
@@ -29,6 +30,7 @@ mod sensing;
 mod sim;
 mod stage_clock;
 mod state;
+mod step_choice;
 mod structure;
 mod systems;
 

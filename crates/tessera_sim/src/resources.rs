@@ -14,6 +14,8 @@ use tessera_mechanics::{
 };
 use tessera_spatial::{SkinTracker, VerletList};
 
+use crate::TimeStep;
+
 /// The physics of the simulation: law, interaction table, kinds and per-kind
 /// tables derived from them at set-up.
 #[derive(Resource, Debug)]
@@ -32,6 +34,33 @@ pub struct Model<L: PairLaw> {
     pub inertia: Vec<KindInertia>,
     /// Whether any kind present has a relative drag (otherwise no drag pass runs).
     pub drag: bool,
+    /// Each kind's mass as built, kg (before [`crate::Sim::set_mass_scale`]).
+    pub built_mass: Vec<Real>,
+    /// The factor on the built masses now in force (1 as built).
+    pub mass_scale: Real,
+    /// The largest radius of each kind present at set-up or expected from a
+    /// rule, m; `None` for a kind never present. The pair-type critical-step
+    /// estimate covers these kinds.
+    pub present_radius: Vec<Option<Real>>,
+}
+
+impl<L: PairLaw> Model<L> {
+    /// The integrator's and the critical step's per-kind tables, from the kinds.
+    pub fn motion_tables(kinds: &KindRegistry) -> (Vec<KindMotion>, Vec<KindInertia>) {
+        kinds
+            .iter()
+            .map(|(_, k)| {
+                let motion = KindMotion {
+                    inverse_mass: 1.0 / k.mass,
+                    drag: k.drag,
+                    medium_drag: k.medium_drag,
+                    mobile: !k.fixed,
+                };
+                let mass = if k.fixed { Real::INFINITY } else { k.mass };
+                (motion, KindInertia { mass, drag: k.drag, medium_drag: k.medium_drag })
+            })
+            .unzip()
+    }
 }
 
 /// Numerical settings.
@@ -53,12 +82,20 @@ pub struct Settings {
     pub recheck_critical: bool,
     /// Whether a step above the critical step is allowed (stability studies only).
     pub allow_above_critical: bool,
-    /// The safety factor of an adaptive step (`TimeStep::Adaptive`): dt is
-    /// chosen again at every neighbour-list rebuild. `None`: dt stays as built.
-    pub adaptive_safety: Option<Real>,
+    /// How dt is chosen (and chosen again when the masses change).
+    pub time_step: TimeStep,
 }
 
 impl Settings {
+    /// The safety factor of an adaptive step ([`TimeStep::Adaptive`]): dt is
+    /// chosen again at every neighbour-list rebuild. `None`: dt stays as built.
+    pub fn adaptive_safety(&self) -> Option<Real> {
+        match self.time_step {
+            TimeStep::Adaptive { safety } => Some(safety),
+            _ => None,
+        }
+    }
+
     /// The dynamics class of the scheme.
     pub fn dynamics(&self) -> Dynamics {
         if self.integrator.is_overdamped() { Dynamics::Overdamped } else { Dynamics::Inertial }

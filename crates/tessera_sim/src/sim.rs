@@ -167,9 +167,15 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         self.world.resource::<Settings>().dt
     }
 
-    /// The critical step found at set-up, and what sets it.
+    /// The critical step found at set-up (or at the last
+    /// [`Self::set_mass_scale`]), and what sets it.
     pub fn critical_step(&self) -> &CriticalStep {
         &self.critical
+    }
+
+    /// Replaces the critical step, once it has been found again.
+    pub(crate) fn set_critical(&mut self, critical: CriticalStep) {
+        self.critical = critical;
     }
 
     /// The critical step at set-up, in words.

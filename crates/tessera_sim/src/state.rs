@@ -53,6 +53,9 @@ pub struct SimState<const D: usize> {
     pub time: Real,
     /// The time step, s.
     pub dt: Real,
+    /// The factor on the kinds' masses as built ([`Sim::set_mass_scale`]).
+    #[serde(default = "unit_mass_scale")]
+    pub mass_scale: Real,
     /// Whether the next step is the run's first (velocity Verlet's half kick).
     pub first_step: bool,
     /// Neighbour-list rebuilds so far.
@@ -67,6 +70,10 @@ pub struct SimState<const D: usize> {
     /// gave it ([`crate::SimBuilder::checkpoint_resource`]).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub rule_state: BTreeMap<String, serde_json::Value>,
+}
+
+fn unit_mass_scale() -> Real {
+    1.0
 }
 
 /// Saves and restores one resource of a rule's state.
@@ -119,6 +126,9 @@ pub enum RestoreError {
         /// Why it does not fit.
         message: String,
     },
+    /// The saved mass scale cannot be applied to the scene's kinds.
+    #[error("mass_scale: {0}")]
+    MassScale(String),
     /// The state and the simulation disagree on the number of walls.
     #[error("walls: the state has {saved} walls, the scene {scene}")]
     Walls {
@@ -173,6 +183,7 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
             step: clock.step,
             time: clock.time,
             dt: world.resource::<Settings>().dt,
+            mass_scale: world.resource::<Model<L>>().mass_scale,
             first_step: packed.first_step,
             rebuilds: hood.rebuilds,
             next_id: world.resource::<NextParticleId>().0,
@@ -207,6 +218,10 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
             world.insert_resource(kept);
             restored?;
         }
+        world
+            .resource_mut::<Model<L>>()
+            .scale_masses(state.mass_scale)
+            .map_err(|e| RestoreError::MassScale(e.to_string()))?;
         let old: Vec<Entity> = world.query_filtered::<Entity, bevy_ecs::query::With<Particle>>().iter(world).collect();
         for e in old {
             world.despawn(e);

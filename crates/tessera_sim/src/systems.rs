@@ -149,7 +149,7 @@ pub(crate) fn neighbours<L: PairLaw, const D: usize>(
         return;
     }
     rebuild(&mut packed, &mut hood, &model, &settings, &mut slots);
-    let adaptive = settings.adaptive_safety;
+    let adaptive = settings.adaptive_safety();
     let recheck = settings.recheck_critical && !settings.allow_above_critical;
     if adaptive.is_none() && !recheck {
         return;
@@ -267,7 +267,7 @@ fn scene_extent<'a, L: PairLaw, const D: usize>(
         walls: &walls.walls,
         overlap_cap: settings.overlap_cap,
         // an adaptive step must hold until the next rebuild
-        overlap_margin: if settings.adaptive_safety.is_some() { settings.skin } else { 0.0 },
+        overlap_margin: if settings.adaptive_safety().is_some() { settings.skin } else { 0.0 },
     }
 }
 
@@ -471,8 +471,9 @@ pub(crate) fn copy_to_components<'w, 's, const D: usize>(
         let s = slot.0 as usize;
         x.bypass_change_detection().0 = packed.position[s];
         v.bypass_change_detection().0 = packed.velocity[s];
-        if let Some(mut f) = force {
-            f.bypass_change_detection().0 = packed.total_force[s];
+        // a step halted before its forces (a particle spawned in it has none yet)
+        if let (Some(mut f), Some(total)) = (force, packed.total_force.get(s)) {
+            f.bypass_change_detection().0 = *total;
         }
         if let Some(mut c) = contact {
             c.bypass_change_detection().0 = packed.sums.contact(s);
