@@ -98,7 +98,7 @@ fn accuracy_line(mass_scale: f64, safety: f64) -> String {
         (
             0.1,
             "reference",
-            "plate force within about 0.3% of the converged value (estimated), 10x the steps of balanced",
+            "plate force within 0.1% (round cell, against masses x0.01) to about 0.3% (nucleus, estimated) of the converged value, 10x the steps of balanced",
         ),
         (1.0, "balanced", "plate force within 0.1-2.7% of the reference at 10-30% strain, 1/10 of its steps"),
         (10.0, "fast", "plate force within 0.4-31% of the reference at 10-30% strain, 1/100 of its steps"),

@@ -12,8 +12,19 @@
 //! pair's mean velocity. Requests go out in edge order under the smaller id of
 //! the pair, so the result does not depend on visiting order.
 //!
+//! A particle inserted at full size overlaps each neighbour by half its
+//! radius or more. Where the dynamics are overdamped (the scene's masses)
+//! that overlap relaxes within a few steps; at the heavy masses of a slow
+//! relaxation (`protocol[i].mass_scale`) it springs apart and can tear the
+//! membrane. With `grow_rate` set, a new particle is inserted instead at the
+//! radius that fills the gap (half the gap, at most the kind's radius) and
+//! grows to the kind's radius at that rate (m/s), each time the rule runs by
+//! `grow_rate x every x dt`. The paper inserts at full size: `grow_rate` is
+//! unset by default.
+//!
 //! ```json
 //! {"rule": "membrane_insertion", "params": {}, "every": 100, "phases": ["spread"]}
+//! {"rule": "membrane_insertion", "params": {"grow_rate": 1e-8}, "every": 100, "phases": ["spread"]}
 //! ```
 
 pub mod outline;
@@ -22,12 +33,12 @@ use std::collections::BTreeMap;
 
 use bevy_ecs::{
     resource::Resource,
-    system::{Query, ResMut},
+    system::{Query, Res, ResMut},
 };
 use serde::{Deserialize, Serialize};
 use tessera::prelude::*;
 use tessera::scene::{RuleRegistry, SceneError};
-use tessera::sim::{Edits, RuleWhen};
+use tessera::sim::{Edits, RuleWhen, Settings};
 
 /// The name scenes use.
 pub const NAME: &str = "membrane_insertion";
@@ -42,6 +53,10 @@ pub struct Params {
     /// Insert where the gap exceeds this fraction of the membrane diameter.
     #[serde(default = "half")]
     pub gap_fraction: Real,
+    /// Insert at the size that fills the gap and grow to the kind's radius
+    /// at this rate, m/s; unset: insert at the kind's radius (the paper).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grow_rate: Option<Real>,
 }
 
 fn membrane() -> String {
@@ -61,17 +76,36 @@ pub struct MembraneInsertion {
     pub radius: Real,
     /// The gap above which a particle is inserted, m.
     pub max_gap: Real,
+    /// The rate at which an inserted particle grows to `radius`, m/s
+    /// ([`Params::grow_rate`]); `None`: inserted at full size.
+    pub grow_rate: Option<Real>,
+    /// Steps between two runs of the rule.
+    pub every: u64,
 }
 
 impl MembraneInsertion {
     /// Checks `params` against `kinds`; errors name fields below `path`.
-    pub fn new(params: &Params, path: &str, kinds: &KindRegistry) -> Result<Self, SceneError> {
+    pub fn new(params: &Params, path: &str, kinds: &KindRegistry, every: u64) -> Result<Self, SceneError> {
         let kind = tessera::scene::kind_named(kinds, &format!("{path}.kind"), &params.kind)?;
         if !(params.gap_fraction.is_finite() && params.gap_fraction > 0.0) {
             return Err(SceneError::new(format!("{path}.gap_fraction"), params.gap_fraction, "must be finite and > 0"));
         }
+        if let Some(rate) = params.grow_rate
+            && !(rate.is_finite() && rate > 0.0)
+        {
+            return Err(SceneError::new(format!("{path}.grow_rate"), rate, "must be finite and > 0"));
+        }
         let radius = kinds.get(kind).radius;
-        Ok(Self { kind, radius, max_gap: params.gap_fraction * 2.0 * radius })
+        let max_gap = params.gap_fraction * 2.0 * radius;
+        Ok(Self { kind, radius, max_gap, grow_rate: params.grow_rate, every: every.max(1) })
+    }
+
+    /// The radius a particle inserted into `gap` starts with.
+    fn inserted_radius(&self, gap: Real) -> Real {
+        match self.grow_rate {
+            Some(_) => (0.5 * gap).min(self.radius),
+            None => self.radius,
+        }
     }
 }
 
@@ -88,12 +122,24 @@ type Membrane<'w, 's, const D: usize> = Query<
     ),
 >;
 
-/// The rule's system: find the wide gaps of every cell's membrane, fill them.
-pub fn insert<const D: usize>(rule: ResMut<MembraneInsertion>, mut edits: ResMut<Edits<D>>, particles: Membrane<D>) {
+/// The rule's system: grow the particles still growing in, then find the
+/// wide gaps of every cell's membrane and fill them.
+pub fn insert<const D: usize>(
+    rule: ResMut<MembraneInsertion>,
+    settings: Res<Settings>,
+    mut edits: ResMut<Edits<D>>,
+    particles: Membrane<D>,
+) {
     let mut cells: BTreeMap<CellId, Vec<(ParticleId, Vector<D>, Vector<D>, Real)>> = BTreeMap::new();
+    let growth = rule.grow_rate.map(|rate| rate * rule.every as Real * settings.dt);
     for (p, k, x, v, r, c) in &particles {
         if k.0 == rule.kind {
             cells.entry(c.0).or_default().push((p.0, x.0, v.0, r.0));
+            if let Some(growth) = growth
+                && r.0 < rule.radius
+            {
+                edits.set_radius(p.0, (r.0 + growth).min(rule.radius));
+            }
         }
     }
     for (cell, mut membrane) in cells {
@@ -105,7 +151,7 @@ pub fn insert<const D: usize>(rule: ResMut<MembraneInsertion>, mut edits: ResMut
             if gap > rule.max_gap {
                 let spec = ParticleSpec::new(rule.kind, 0.5 * (a.1 + b.1))
                     .with_velocity(0.5 * (a.2 + b.2))
-                    .with_radius(rule.radius)
+                    .with_radius(rule.inserted_radius(gap))
                     .in_cell(cell);
                 edits.spawn(a.0.min(b.0), spec);
             }
@@ -121,7 +167,7 @@ pub fn install<const D: usize>(
     when: RuleWhen,
     kinds: &KindRegistry,
 ) -> Result<(), SceneError> {
-    let rule = MembraneInsertion::new(params, path, kinds)?;
+    let rule = MembraneInsertion::new(params, path, kinds, when.every)?;
     tessera::scene::acts_on(&when, rule.kind, &format!("{path}.kind"), &params.kind)?;
     builder.insert_resource(rule);
     builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), when, insert::<D>);
@@ -140,6 +186,10 @@ mod tests {
     /// A ring of `n` membrane particles with one neighbour pair pulled `extra`
     /// apart, held fixed so that only the rule acts.
     fn ring(n: usize, extra: Real) -> Sim<2, PaperLaw> {
+        ring_with(n, extra, "{}")
+    }
+
+    fn ring_with(n: usize, extra: Real, params: &str) -> Sim<2, PaperLaw> {
         let mut kinds = KindRegistry::paper();
         let m = kinds.id("M").unwrap();
         let mut k = kinds.get(m).clone();
@@ -154,9 +204,29 @@ mod tests {
                 ParticleSpec::new(m, Vector::<2>::new(radius * a.cos(), radius * a.sin())).in_cell(CellId(2)),
             );
         }
-        let params: Params = serde_json::from_str("{}").unwrap();
+        let params: Params = serde_json::from_str(params).unwrap();
         install(&mut b, &params, "rules[0].params", RuleWhen::default(), &kinds).unwrap();
         b.build().unwrap()
+    }
+
+    #[test]
+    fn a_particle_grown_in_fills_the_gap_and_grows_to_the_kinds_radius() {
+        // 1e-2 m/s at the fixed 1e-6 s step, every step: 1e-8 m per run of the rule
+        let mut open = ring_with(30, 0.2e-6, r#"{"grow_rate": 1e-2}"#);
+        let before = open.particles();
+        let gap = (before[0].position - before[29].position).norm() - 0.3e-6;
+        open.run_steps(1).unwrap();
+        let inserted = |sim: &mut Sim<2, PaperLaw>| sim.particles().into_iter().find(|p| p.id == ParticleId(30));
+        let new = inserted(&mut open).expect("inserted at the first run");
+        assert_eq!(new.radius, 0.5 * gap, "it touches both neighbours");
+        open.run_steps(3).unwrap();
+        assert!((inserted(&mut open).unwrap().radius - (0.5 * gap + 3e-8)).abs() < 1e-20);
+        open.run_steps(10).unwrap();
+        assert_eq!(inserted(&mut open).unwrap().radius, 0.15e-6, "it stops at the kind's radius");
+        assert_eq!(open.particles().len(), 31, "a particle growing in opens no new gap");
+        let bad: Params = serde_json::from_str(r#"{"grow_rate": -1}"#).unwrap();
+        let err = MembraneInsertion::new(&bad, "rules[0].params", &KindRegistry::paper(), 1).unwrap_err();
+        assert!(err.to_string().contains("rules[0].params.grow_rate"), "{err}");
     }
 
     #[test]
