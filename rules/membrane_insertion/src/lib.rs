@@ -4,8 +4,9 @@
 //! "a new membrane particle is added between any two neighbouring membrane
 //! particles separated by a gap of greater than half of a membrane particle
 //! size". The neighbours are the edges of each cell's membrane (see
-//! [`outline`]): consecutive particles of the ring in 2D, the sides of the
-//! triangulated shell in 3D. Wherever the gap across an edge,
+//! [`outline`]): consecutive particles of the ring in 2D (ordered by angle
+//! the first time, then kept, so that a folded membrane stays one ring), the
+//! sides of the triangulated shell in 3D. Wherever the gap across an edge,
 //! `|x_i - x_j| - R_i - R_j`, exceeds `gap_fraction` x the membrane diameter
 //! (0.5 by default), a membrane particle of the kind's radius is inserted at the
 //! edge's midpoint (in 3D: the edge is split), in the same cell, moving with the
@@ -67,6 +68,12 @@ fn half() -> Real {
     0.5
 }
 
+/// Each cell's 2D membrane ring as the rule last saw it: particle ids in
+/// order round the ring, by cell id ([`outline::ring_order`]). Saved in
+/// checkpoints as `membrane_insertion.rings`.
+#[derive(Resource, Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MembraneRings(pub BTreeMap<u64, Vec<u64>>);
+
 /// The rule's state.
 #[derive(Resource, Clone, Debug, PartialEq)]
 pub struct MembraneInsertion {
@@ -126,6 +133,7 @@ type Membrane<'w, 's, const D: usize> = Query<
 /// wide gaps of every cell's membrane and fill them.
 pub fn insert<const D: usize>(
     rule: ResMut<MembraneInsertion>,
+    mut rings: ResMut<MembraneRings>,
     settings: Res<Settings>,
     mut edits: ResMut<Edits<D>>,
     particles: Membrane<D>,
@@ -145,7 +153,16 @@ pub fn insert<const D: usize>(
     for (cell, mut membrane) in cells {
         membrane.sort_by_key(|m| m.0);
         let points: Vec<Vector<D>> = membrane.iter().map(|m| m.1).collect();
-        for (i, j) in outline::membrane_edges(&points) {
+        let edges = if D == 2 {
+            let ids: Vec<u64> = membrane.iter().map(|m| m.0.0).collect();
+            let known = rings.0.get(&cell.0).map_or(&[][..], |r| r.as_slice());
+            let (ring, edges) = outline::ring_order(&ids, &points, known);
+            rings.0.insert(cell.0, ring);
+            edges
+        } else {
+            outline::membrane_edges(&points).into_iter().collect()
+        };
+        for (i, j) in edges {
             let (a, b) = (&membrane[i], &membrane[j]);
             let gap = (b.1 - a.1).norm() - a.3 - b.3;
             if gap > rule.max_gap {
@@ -170,6 +187,8 @@ pub fn install<const D: usize>(
     let rule = MembraneInsertion::new(params, path, kinds, when.every)?;
     tessera::scene::acts_on(&when, rule.kind, &format!("{path}.kind"), &params.kind)?;
     builder.insert_resource(rule);
+    builder.insert_resource(MembraneRings::default());
+    builder.checkpoint_resource::<MembraneRings>("membrane_insertion.rings");
     builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), when, insert::<D>);
     Ok(())
 }
