@@ -17,7 +17,7 @@ use tessera_spatial::{SkinTracker, VerletList};
 use crate::{
     Sim, TesseraSet,
     cell_sensing::{CellAggregates, CellSensingWhen},
-    resources::{Clock, Halt, Model, Neighbourhood, Packed, Settings, WallSet},
+    resources::{Clock, Halt, Model, Neighbourhood, Packed, Settings, WallSet, motion_tables},
     rules::{CurrentPhase, RuleBook, RuleRecord, RuleWhen, Seed},
     schedule::step_schedule,
     state::KeptResources,
@@ -562,7 +562,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
                 }
             }
         }
-        let (motion, inertia) = Model::<L>::motion_tables(&self.kinds);
+        let (motion, inertia) = motion_tables(&self.kinds);
         let built_mass = self.kinds.iter().map(|(_, k)| k.mass).collect();
         let drag = self.kinds.iter().any(|(id, k)| present[id.index()].is_some() && k.drag > 0.0);
         let beta = self.kinds.iter().map(|(_, k)| k.drag).collect();

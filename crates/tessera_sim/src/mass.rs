@@ -16,7 +16,7 @@ use tessera_mechanics::{CriticalStep, PairLaw};
 
 use crate::{
     BuildError, Sim,
-    resources::{Model, Packed, Settings},
+    resources::{Model, Packed, Settings, motion_tables},
     step_choice::{StepChoice, choose_step},
 };
 
@@ -30,7 +30,7 @@ impl<L: PairLaw> Model<L> {
             k.mass = built * scale;
             kinds.update(id, k).map_err(|e| ParameterError::new("mass_scale", scale, e.rule))?;
         }
-        (self.motion, self.inertia) = Self::motion_tables(&kinds);
+        (self.motion, self.inertia) = motion_tables(&kinds);
         self.kinds = kinds;
         self.mass_scale = scale;
         Ok(())

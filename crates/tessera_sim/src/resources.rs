@@ -44,23 +44,18 @@ pub struct Model<L: PairLaw> {
     pub present_radius: Vec<Option<Real>>,
 }
 
-impl<L: PairLaw> Model<L> {
-    /// The integrator's and the critical step's per-kind tables, from the kinds.
-    pub fn motion_tables(kinds: &KindRegistry) -> (Vec<KindMotion>, Vec<KindInertia>) {
-        kinds
-            .iter()
-            .map(|(_, k)| {
-                let motion = KindMotion {
-                    inverse_mass: 1.0 / k.mass,
-                    drag: k.drag,
-                    medium_drag: k.medium_drag,
-                    mobile: !k.fixed,
-                };
-                let mass = if k.fixed { Real::INFINITY } else { k.mass };
-                (motion, KindInertia { mass, drag: k.drag, medium_drag: k.medium_drag })
-            })
-            .unzip()
-    }
+/// The integrator's and the critical step's per-kind tables, from the kinds
+/// (their masses, drags and whether they are fixed).
+pub(crate) fn motion_tables(kinds: &KindRegistry) -> (Vec<KindMotion>, Vec<KindInertia>) {
+    kinds
+        .iter()
+        .map(|(_, k)| {
+            let motion =
+                KindMotion { inverse_mass: 1.0 / k.mass, drag: k.drag, medium_drag: k.medium_drag, mobile: !k.fixed };
+            let mass = if k.fixed { Real::INFINITY } else { k.mass };
+            (motion, KindInertia { mass, drag: k.drag, medium_drag: k.medium_drag })
+        })
+        .unzip()
 }
 
 /// Numerical settings.
