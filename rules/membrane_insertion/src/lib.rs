@@ -10,7 +10,12 @@
 //! `|x_i - x_j| - R_i - R_j`, exceeds `gap_fraction` x the membrane diameter
 //! (0.5 by default), a membrane particle of the kind's radius is inserted at the
 //! edge's midpoint (in 3D: the edge is split), in the same cell, moving with the
-//! pair's mean velocity. Requests go out in edge order under the smaller id of
+//! pair's mean velocity. A gap whose midpoint another membrane particle of the
+//! cell already fills (the new particle would overlap it) is left alone: ring
+//! neighbours pulled apart across a heap or a fold of membrane are not
+//! "neighbouring membrane particles separated by a gap", and filling such
+//! gaps grew heaps of membrane without end where a strong adhesion pulled
+//! the membrane onto the basement membrane (`docs/decisions/0008-insert-only-into-open-gaps.md`). Requests go out in edge order under the smaller id of
 //! the pair, so the result does not depend on visiting order.
 //!
 //! A particle inserted at full size overlaps each neighbour by half its
@@ -165,15 +170,39 @@ pub fn insert<const D: usize>(
         for (i, j) in edges {
             let (a, b) = (&membrane[i], &membrane[j]);
             let gap = (b.1 - a.1).norm() - a.3 - b.3;
-            if gap > rule.max_gap {
-                let spec = ParticleSpec::new(rule.kind, 0.5 * (a.1 + b.1))
-                    .with_velocity(0.5 * (a.2 + b.2))
-                    .with_radius(rule.inserted_radius(gap))
-                    .in_cell(cell);
-                edits.spawn(a.0.min(b.0), spec);
+            if gap <= rule.max_gap {
+                continue;
             }
+            let (midpoint, radius) = (0.5 * (a.1 + b.1), rule.inserted_radius(gap));
+            if bridged(&points, i, j, &midpoint, radius, |k| membrane[k].3) {
+                continue;
+            }
+            let spec = ParticleSpec::new(rule.kind, midpoint)
+                .with_velocity(0.5 * (a.2 + b.2))
+                .with_radius(radius)
+                .in_cell(cell);
+            edits.spawn(a.0.min(b.0), spec);
         }
     }
+}
+
+/// Whether another membrane particle of the cell (not `i` or `j`) already
+/// fills the midpoint of the edge `(i, j)`: a particle of `radius` placed
+/// there would overlap it. Ring neighbours pulled apart across a fold or a
+/// heap of membrane are then not "neighbouring membrane particles separated
+/// by a gap" in the paper's sense: the membrane is closed between them.
+fn bridged<const D: usize>(
+    points: &[Vector<D>],
+    i: usize,
+    j: usize,
+    midpoint: &Vector<D>,
+    radius: Real,
+    radius_of: impl Fn(usize) -> Real,
+) -> bool {
+    points.iter().enumerate().any(|(k, x)| {
+        let reach = radius + radius_of(k);
+        k != i && k != j && (x - midpoint).norm_squared() < reach * reach
+    })
 }
 
 /// Adds the rule to a simulation (2D only; other dimensions are refused).
@@ -209,6 +238,17 @@ mod tests {
     }
 
     fn ring_with(n: usize, extra: Real, params: &str) -> Sim<2, PaperLaw> {
+        ring_builder(n, extra, params, |_| Vec::new()).build().unwrap()
+    }
+
+    /// The ring of [`ring`] with the rule installed from `params`, and the
+    /// further particles (same kind and cell) that `more` places, given the ring.
+    fn ring_builder(
+        n: usize,
+        extra: Real,
+        params: &str,
+        more: impl Fn(&[Vector<2>]) -> Vec<Vector<2>>,
+    ) -> SimBuilder<2> {
         let mut kinds = KindRegistry::paper();
         let m = kinds.id("M").unwrap();
         let mut k = kinds.get(m).clone();
@@ -216,16 +256,20 @@ mod tests {
         kinds.update(m, k).unwrap();
         let mut b = SimBuilder::<2>::new().kinds(kinds.clone()).threads(1).time_step(TimeStepPolicy::fixed(1e-6));
         let radius = n as Real * 0.3e-6 / std::f64::consts::TAU;
-        for i in 0..n {
-            // the last particle is rotated `extra` along the ring, opening the gap to the first
-            let a = std::f64::consts::TAU * i as Real / n as Real - if i == n - 1 { extra / radius } else { 0.0 };
-            b.add_particle(
-                ParticleSpec::new(m, Vector::<2>::new(radius * a.cos(), radius * a.sin())).in_cell(CellId(2)),
-            );
+        // the last particle is rotated `extra` along the ring, opening the gap to the first
+        let mut placed: Vec<Vector<2>> = (0..n)
+            .map(|i| {
+                let a = std::f64::consts::TAU * i as Real / n as Real - if i == n - 1 { extra / radius } else { 0.0 };
+                Vector::<2>::new(radius * a.cos(), radius * a.sin())
+            })
+            .collect();
+        placed.extend(more(&placed));
+        for x in placed {
+            b.add_particle(ParticleSpec::new(m, x).in_cell(CellId(2)));
         }
         let params: Params = serde_json::from_str(params).unwrap();
         install(&mut b, &params, "rules[0].params", RuleWhen::default(), &kinds).unwrap();
-        b.build().unwrap()
+        b
     }
 
     #[test]
@@ -264,6 +308,40 @@ mod tests {
         let mid = 0.5 * (before[0].position + before[29].position);
         assert!((new.position - mid).norm() < 1e-15);
         assert_eq!(new.radius, 0.15e-6);
+    }
+
+    #[test]
+    fn a_midpoint_another_membrane_particle_fills_is_not_a_gap() {
+        let (a, b) = (Vector::<2>::zeros(), Vector::<2>::new(0.45e-6, 0.0));
+        let mid = 0.5 * (a + b);
+        let beside = |offset: Real| vec![a, b, mid + Vector::<2>::new(0.0, offset)];
+        // a particle of radius 0.15 um at the midpoint would overlap one 0.2 um away ...
+        assert!(bridged(&beside(0.2e-6), 0, 1, &mid, 0.15e-6, |_| 0.15e-6));
+        // ... and not one 0.35 um away, nor the pair itself
+        assert!(!bridged(&beside(0.35e-6), 0, 1, &mid, 0.15e-6, |_| 0.15e-6));
+        assert!(!bridged(&[a, b], 0, 1, &mid, 0.15e-6, |_| 0.15e-6));
+    }
+
+    #[test]
+    fn a_gap_across_a_fold_is_not_filled() {
+        // a ring of 30 with a 0.2 um gap between particles 29 and 0; particle 30
+        // sits 0.2 um inside that gap's midpoint, but the kept ring has it between
+        // 14 and 15 on the far side, as a fold of the membrane would
+        let midpoint = |ring: &[Vector<2>]| 0.5 * (ring[0] + ring[29]);
+        let inside = |ring: &[Vector<2>]| vec![midpoint(ring) - midpoint(ring).normalize() * 0.2e-6];
+        let mut b = ring_builder(30, 0.2e-6, "{}", inside);
+        let fold: Vec<u64> = (0..15).chain([30]).chain(15..30).collect();
+        b.insert_resource(MembraneRings(BTreeMap::from([(2, fold)])));
+        let mut sim = b.build().unwrap();
+        let before = sim.particles();
+        let mid = 0.5 * (before[0].position + before[29].position);
+        sim.run_steps(1).unwrap();
+        let new: Vec<_> = sim.particles().into_iter().filter(|p| p.id.0 > 30).collect();
+        // the fold's two long edges (14-30 and 30-15) are open and get one particle each
+        assert_eq!(new.len(), 2, "{new:?}");
+        for p in &new {
+            assert!((p.position - mid).norm() > 1e-6, "nothing inserted into the bridged gap: {p:?}");
+        }
     }
 
     /// A golden-angle shell of `n` M particles of radius 1.5 um (mean spacing
