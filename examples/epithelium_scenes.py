@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Writes the epithelium scenes of Figs 10a-d: examples/epithelium_fig10{a,b,c,d}.json.
+"""Writes the epithelium scenes of Figs 10a-d (examples/epithelium_fig10{a,b,c,d}.json)
+and of Fig 9 (examples/epithelium_fig9.json, whose grid is examples/epithelium_fig9.sweep.json).
 
 Twenty of the paper's cells (a 15 um membrane ring around a 6 um nucleus, grown
 by the growth_division rule as in examples/spread_cell.json) in a row on a
@@ -13,7 +14,17 @@ pair between different cells (k_M^a, delta_M), basement adhesion the M-BM pair
 examples/spread_cell.json (under k alpha they are 1e-17 N and do nothing:
 docs/units.md). delta_M is also the membrane kind's influence radius.
 
-    python3 examples/epithelium_scenes.py        # rewrites the four scenes
+Fig 9 lays three of the same cells on a basement membrane with no side walls and
+lets them spread for 1000 s (masses x100 during the spreading, as
+examples/spread_fig4_long.sweep.json does for one cell), with delta_BM = 2 um
+and delta_M = 0.2 um as its caption says, and the membrane_insertion rule
+relaxing the membrane. Its sweep varies k_M^a and k_BM^a over the caption's
+grid. The cytoplasm and nucleoplasm reach 0.5 um (Table 1: 2 um), the
+shortest influence radius with which a cell keeps its shape for minutes
+(docs/experiments/spread_fig4.md); the Fig 10 scenes keep Table 1's value,
+which the long runs replace with --set (docs/experiments/epithelium_fig10.md).
+
+    python3 examples/epithelium_scenes.py        # rewrites the five scenes
 """
 import json
 import pathlib
@@ -34,15 +45,43 @@ SETS = {
 }
 
 
+def row(count, pitch=PITCH):
+    """`count` cells side by side, centred on x = 0, each resting just above a
+    floor at y = -(RADIUS + 0.2) um."""
+    half = count * pitch / 2
+    return [
+        {"cell": {"id": i + 1, "centre": [round(-half + pitch / 2 + i * pitch, 4), 0], "radius": RADIUS,
+                  "nucleus_radius": 3.0, "membrane_spacing": 0.3, "cytoplasm": 726, "nucleoplasm": 37}}
+        for i in range(count)
+    ]
+
+
+def adhesions(k_bm, d_bm, k_m, d_m):
+    """The kinds and the two adhesion pairs: M-BM (k_BM^a, delta_BM) and M-M
+    between different cells (k_M^a, delta_M), both read with micrometre lengths."""
+    kinds = {
+        "materials": ["table4_round_E1.5kPa"],
+        "set": {"M": {"youngs_modulus": 1e7, "influence_radius": d_m}, "NM": {"influence_radius": 0.2e-6}},
+    }
+    interactions = {"pairs": [
+        {"kinds": ["M", "BM"], "attraction_stiffness": k_bm, "influence_radius": d_bm,
+         "attraction_units": "micrometre_lengths"},
+        {"kinds": ["M", "M"], "relation": "other_cell", "attraction_stiffness": k_m, "influence_radius": d_m,
+         "attraction_units": "micrometre_lengths"},
+    ]}
+    return kinds, interactions
+
+
+GROWTH = {"rule": "growth_division",
+          "params": {"rate": 1e-6, "max_membrane_strain": 0.02, "targets": {"C": 726, "N": 37}},
+          "every": 10, "phases": ["grow"]}
+FLOOR = -(RADIUS + 0.2)
+
+
 def scene(letter):
     k_bm, d_bm, k_m, d_m, claim = SETS[letter]
     half = CELLS * PITCH / 2
-    floor = -(RADIUS + 0.2)
-    cells = [
-        {"cell": {"id": i + 1, "centre": [round(-half + PITCH / 2 + i * PITCH, 4), 0], "radius": RADIUS,
-                  "nucleus_radius": 3.0, "membrane_spacing": 0.3, "cytoplasm": 726, "nucleoplasm": 37}}
-        for i in range(CELLS)
-    ]
+    kinds, interactions = adhesions(k_bm, d_bm, k_m, d_m)
     return {
         "version": 1,
         "name": f"epithelium_fig10{letter}",
@@ -57,28 +96,16 @@ def scene(letter):
         "dimension": 2,
         "seed": 1,
         "length_unit": "um",
-        "kinds": {
-            "materials": ["table4_round_E1.5kPa"],
-            "set": {"M": {"youngs_modulus": 1e7, "influence_radius": d_m}, "NM": {"influence_radius": 0.2e-6}},
-        },
+        "kinds": kinds,
         "law": {"attraction_units": "si_without_radius"},
-        "interactions": {"pairs": [
-            {"kinds": ["M", "BM"], "attraction_stiffness": k_bm, "influence_radius": d_bm,
-             "attraction_units": "micrometre_lengths"},
-            {"kinds": ["M", "M"], "relation": "other_cell", "attraction_stiffness": k_m, "influence_radius": d_m,
-             "attraction_units": "micrometre_lengths"},
-        ]},
-        "builders": cells,
+        "interactions": interactions,
+        "builders": row(CELLS),
         "walls": [
-            {"name": "bm", "kind": "BM", "normal": [0, 1], "point": [0, floor]},
+            {"name": "bm", "kind": "BM", "normal": [0, 1], "point": [0, FLOOR]},
             {"name": "left", "normal": [1, 0], "point": [-half, 0]},
             {"name": "right", "normal": [-1, 0], "point": [half, 0]},
         ],
-        "rules": [
-            {"rule": "growth_division",
-             "params": {"rate": 1e-6, "max_membrane_strain": 0.02, "targets": {"C": 726, "N": 37}},
-             "every": 10, "phases": ["grow"]},
-        ],
+        "rules": [GROWTH],
         "protocol": [
             {"name": "grow", "stop": {"time": 0.2}},
             {"name": "settle", "stop": {"time": 0.3}},
@@ -95,9 +122,68 @@ def scene(letter):
     }
 
 
+FIG9_CELLS = 3
+FIG9_SPREAD = 1000.0  # s
+
+
+def fig9():
+    """Fig 9's layer at the middle of its grid (k_M^a = 5e-10, k_BM^a = 5e-11 N/m)."""
+    kinds, interactions = adhesions(5e-11, 2e-6, 5e-10, 0.2e-6)
+    kinds["set"].update({"C": {"influence_radius": 0.5e-6}, "N": {"influence_radius": 0.5e-6}})
+    return {
+        "version": 1,
+        "name": "epithelium_fig9",
+        "description": (
+            f"Fig 9: {FIG9_CELLS} of the paper's cells on a basement membrane spread for {FIG9_SPREAD:g} s "
+            "(masses x100 while they spread); delta_BM = 2 um, delta_M = 0.2 um, k_BM^a = 5e-11 N/m and "
+            "k_M^a = 5e-10 N/m (the middle of the caption's grid, examples/epithelium_fig9.sweep.json), both "
+            "adhesions read with micrometre lengths; delta_C = delta_N = 0.5 um. summary.json reports "
+            "height_over_width_mean; written by examples/epithelium_scenes.py, see "
+            "docs/experiments/epithelium_fig9.md."
+        ),
+        "dimension": 2,
+        "seed": 1,
+        "length_unit": "um",
+        "kinds": kinds,
+        "law": {"attraction_units": "si_without_radius"},
+        "interactions": interactions,
+        "builders": row(FIG9_CELLS),
+        "walls": [{"name": "bm", "kind": "BM", "normal": [0, 1], "point": [0, FLOOR]}],
+        "rules": [GROWTH, {"rule": "membrane_insertion", "params": {}, "every": 100, "phases": ["spread"]}],
+        "protocol": [
+            {"name": "grow", "stop": {"time": 0.2}},
+            {"name": "spread", "mass_scale": 100, "stop": {"time": 0.2 + FIG9_SPREAD}},
+        ],
+        "outputs": {
+            "frames": {"time": 100.0},
+            "metrics": {"time": 10.0},
+            "images": {"phase_ends": True, "colour_by": "cell", "width_px": 1600},
+        },
+    }
+
+
+def fig9_sweep():
+    return {
+        "version": 1,
+        "name": "epithelium_fig9",
+        "scene": "epithelium_fig9.json",
+        "sets": [],
+        "grid": [
+            {"path": "interactions.pairs[1].attraction_stiffness", "label": "k_M_N_per_m",
+             "values": [1e-10, 5e-10, 1e-9]},
+            {"path": "interactions.pairs[0].attraction_stiffness", "label": "k_BM_N_per_m",
+             "values": [1e-11, 5e-11, 1e-10]},
+        ],
+    }
+
+
 if __name__ == "__main__":
     here = pathlib.Path(__file__).parent
     for letter in SETS:
         path = here / f"epithelium_fig10{letter}.json"
         path.write_text(json.dumps(scene(letter), indent=2) + "\n")
+        print(path)
+    for name, content in [("epithelium_fig9.json", fig9()), ("epithelium_fig9.sweep.json", fig9_sweep())]:
+        path = here / name
+        path.write_text(json.dumps(content, indent=2) + "\n")
         print(path)

@@ -130,6 +130,9 @@ pub struct CellMeasure<const D: usize> {
     pub aspect_ratio: Real,
     /// Extent along the last axis, m.
     pub height: Real,
+    /// Extent along the first axis, m: with `height`, the cell's shape in a
+    /// layer (height over width above 1: columnar; below 1: squamous).
+    pub width: Real,
     /// Contact with a basement membrane: length (2D, m) or area (3D, m^2).
     pub basement_contact: Real,
     /// Compartment particles outside their membrane.
@@ -333,10 +336,12 @@ pub fn measure<const D: usize>(
                 })
             };
             let seepage = outside(&outer, &anatomy.interior) + outside(&inner, &anatomy.nucleus);
-            let axis = D - 1;
-            let (lo, hi) = idx.iter().fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), &i| {
-                (lo.min(view.position[i][axis] - view.radius[i]), hi.max(view.position[i][axis] + view.radius[i]))
-            });
+            let extent = |axis: usize| {
+                let (lo, hi) = idx.iter().fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), &i| {
+                    (lo.min(view.position[i][axis] - view.radius[i]), hi.max(view.position[i][axis] + view.radius[i]))
+                });
+                hi - lo
+            };
             let touching = idx
                 .iter()
                 .filter(|&&i| Some(view.kind[i]) == anatomy.membrane)
@@ -350,7 +355,8 @@ pub fn measure<const D: usize>(
                 centroid,
                 size: outer.as_ref().map_or(0.0, Outline::size),
                 aspect_ratio: aspect_ratio(if membrane.len() > D { &membrane } else { &[] }),
-                height: hi - lo,
+                height: extent(D - 1),
+                width: extent(0),
                 basement_contact: outer.as_ref().map_or(0.0, |o| touching as Real * o.share()),
                 seepage,
                 membrane_spacing,
@@ -430,6 +436,8 @@ mod tests {
         assert_eq!(cells[0].count[&m], 60);
         assert!((cells[0].aspect_ratio - 1.0).abs() < 1e-9);
         assert!((cells[0].height - 10.2).abs() < 1e-9, "{}", cells[0].height);
+        // the width spans the ring and the C outside it at x = 6 (radius 0.1)
+        assert!((cells[0].width - 11.2).abs() < 1e-9, "{}", cells[0].width);
         // within one radius of the floor: the particle at the bottom (gap 0.05)
         // and its two neighbours (gap ~0.077); three shares of the perimeter
         let share = 2.0 * 5.0 * (std::f64::consts::PI / 60.0).sin();

@@ -288,7 +288,8 @@ fn measure<const D: usize>(sim: &mut Sim<D, PaperLaw>, walls: &[WallInfo<D>], ph
         ("aspect_ratio_max".to_string(), aspect),
     ]);
     if !cells.is_empty() {
-        m.named.push(("aspect_ratio_mean".to_string(), aspect_mean));
+        let shape = cells.iter().map(|c| c.height / c.width).sum::<Real>() / cells.len() as Real;
+        m.named.extend([("aspect_ratio_mean".to_string(), aspect_mean), ("height_over_width_mean".to_string(), shape)]);
     }
     if sim.kinds().id("BM").is_some() && !cells.is_empty() {
         let contact = if D == 2 { "bm_contact_length_mean_m" } else { "bm_contact_area_mean_m2" };
@@ -387,7 +388,7 @@ fn cells_header<const D: usize>(sim: &Sim<D, PaperLaw>) -> Vec<String> {
     h.extend(sim.kinds().iter().map(|(_, k)| format!("n_{}", k.name)));
     h.extend(["centroid_x_m", "centroid_y_m", "centroid_z_m"].map(String::from));
     let (size, contact) = if D == 2 { ("area_m2", "bm_contact_length_m") } else { ("volume_m3", "bm_contact_area_m2") };
-    h.extend([size, "aspect_ratio", "height_m", contact, "seepage", "membrane_strain"].map(String::from));
+    h.extend([size, "aspect_ratio", "height_m", contact, "seepage", "membrane_strain", "width_m"].map(String::from));
     h
 }
 
@@ -405,6 +406,7 @@ fn record_cells<const D: usize>(sim: &Sim<D, PaperLaw>, frame: &tessera_io::Fram
             num(c.basement_contact),
             c.seepage.to_string(),
             num(c.membrane_strain),
+            num(c.width),
         ]);
         out.cells.push(row);
     }

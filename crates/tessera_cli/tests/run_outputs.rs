@@ -85,6 +85,7 @@ fn run_directory_is_complete_and_vtk_reads_its_frames() {
             "bm_contact_length_m",
             "seepage",
             "membrane_strain",
+            "width_m",
         ],
     )
     .unwrap();
