@@ -56,20 +56,31 @@ def row(count, pitch=PITCH):
     ]
 
 
-def adhesions(k_bm, d_bm, k_m, d_m):
-    """The kinds and the two adhesion pairs: M-BM (k_BM^a, delta_BM) and M-M
-    between different cells (k_M^a, delta_M), both read with micrometre lengths."""
-    kinds = {
-        "materials": ["table4_round_E1.5kPa"],
-        "set": {"M": {"youngs_modulus": 1e7, "influence_radius": d_m}, "NM": {"influence_radius": 0.2e-6}},
+def layer(name, description, k_bm, d_bm, k_m, d_m, count):
+    """A row of `count` cells on a basement-membrane wall, with the two
+    adhesions: M-BM (k_BM^a, delta_BM) and M-M between different cells
+    (k_M^a, delta_M), both read with micrometre lengths."""
+    return {
+        "version": 1,
+        "name": name,
+        "description": description,
+        "dimension": 2,
+        "seed": 1,
+        "length_unit": "um",
+        "kinds": {
+            "materials": ["table4_round_E1.5kPa"],
+            "set": {"M": {"youngs_modulus": 1e7, "influence_radius": d_m}, "NM": {"influence_radius": 0.2e-6}},
+        },
+        "law": {"attraction_units": "si_without_radius"},
+        "interactions": {"pairs": [
+            {"kinds": ["M", "BM"], "attraction_stiffness": k_bm, "influence_radius": d_bm,
+             "attraction_units": "micrometre_lengths"},
+            {"kinds": ["M", "M"], "relation": "other_cell", "attraction_stiffness": k_m, "influence_radius": d_m,
+             "attraction_units": "micrometre_lengths"},
+        ]},
+        "builders": row(count),
+        "walls": [{"name": "bm", "kind": "BM", "normal": [0, 1], "point": [0, FLOOR]}],
     }
-    interactions = {"pairs": [
-        {"kinds": ["M", "BM"], "attraction_stiffness": k_bm, "influence_radius": d_bm,
-         "attraction_units": "micrometre_lengths"},
-        {"kinds": ["M", "M"], "relation": "other_cell", "attraction_stiffness": k_m, "influence_radius": d_m,
-         "attraction_units": "micrometre_lengths"},
-    ]}
-    return kinds, interactions
 
 
 GROWTH = {"rule": "growth_division",
@@ -81,45 +92,34 @@ FLOOR = -(RADIUS + 0.2)
 def scene(letter):
     k_bm, d_bm, k_m, d_m, claim = SETS[letter]
     half = CELLS * PITCH / 2
-    kinds, interactions = adhesions(k_bm, d_bm, k_m, d_m)
-    return {
-        "version": 1,
-        "name": f"epithelium_fig10{letter}",
-        "description": (
-            f"Fig 10{letter}: {claim} (the paper). Twenty of the paper's cells on a basement membrane, "
-            f"compressed from the left at {SPEED} um/s to 40%. k_BM^a = {k_bm:g} N/m, delta_BM = {d_bm * 1e6:g} um, "
-            f"k_M^a = {k_m:g} N/m, delta_M = {d_m * 1e6:g} um, both adhesions read with micrometre lengths; "
-            "Table 4 round-cell values otherwise, with E_M = 1e7 Pa and delta_NM = 0.2 um as in "
-            "examples/spread_cell.json. summary.json reports buckles, max_height_um and detached_cells; "
-            "written by examples/epithelium_scenes.py, see docs/experiments/epithelium_fig10.md."
-        ),
-        "dimension": 2,
-        "seed": 1,
-        "length_unit": "um",
-        "kinds": kinds,
-        "law": {"attraction_units": "si_without_radius"},
-        "interactions": interactions,
-        "builders": row(CELLS),
-        "walls": [
-            {"name": "bm", "kind": "BM", "normal": [0, 1], "point": [0, FLOOR]},
-            {"name": "left", "normal": [1, 0], "point": [-half, 0]},
-            {"name": "right", "normal": [-1, 0], "point": [half, 0]},
-        ],
-        "rules": [GROWTH],
-        "protocol": [
-            {"name": "grow", "stop": {"time": 0.2}},
-            {"name": "settle", "stop": {"time": 0.3}},
-            {"name": "strain_20", "walls": {"left": [SPEED, 0]},
-             "stop": {"compression": {"wall": "left", "opposite": "right", "strain": 0.2}}},
-            {"name": "strain_40", "stop": {"compression": {"wall": "left", "opposite": "right", "strain": 0.4}}},
-        ],
-        "outputs": {
-            "frames": {"time": 5.0},
-            "metrics": {"time": 0.5},
-            "images": {"phase_ends": True, "colour_by": "cell", "width_px": 2000},
-            "checkpoint": {"time": 5.0},
-        },
+    description = (
+        f"Fig 10{letter}: {claim} (the paper). Twenty of the paper's cells on a basement membrane, "
+        f"compressed from the left at {SPEED} um/s to 40%. k_BM^a = {k_bm:g} N/m, delta_BM = {d_bm * 1e6:g} um, "
+        f"k_M^a = {k_m:g} N/m, delta_M = {d_m * 1e6:g} um, both adhesions read with micrometre lengths; "
+        "Table 4 round-cell values otherwise, with E_M = 1e7 Pa and delta_NM = 0.2 um as in "
+        "examples/spread_cell.json. summary.json reports buckles, max_height_um and detached_cells; "
+        "written by examples/epithelium_scenes.py, see docs/experiments/epithelium_fig10.md."
+    )
+    s = layer(f"epithelium_fig10{letter}", description, k_bm, d_bm, k_m, d_m, CELLS)
+    s["walls"] += [
+        {"name": "left", "normal": [1, 0], "point": [-half, 0]},
+        {"name": "right", "normal": [-1, 0], "point": [half, 0]},
+    ]
+    s["rules"] = [GROWTH]
+    s["protocol"] = [
+        {"name": "grow", "stop": {"time": 0.2}},
+        {"name": "settle", "stop": {"time": 0.3}},
+        {"name": "strain_20", "walls": {"left": [SPEED, 0]},
+         "stop": {"compression": {"wall": "left", "opposite": "right", "strain": 0.2}}},
+        {"name": "strain_40", "stop": {"compression": {"wall": "left", "opposite": "right", "strain": 0.4}}},
+    ]
+    s["outputs"] = {
+        "frames": {"time": 5.0},
+        "metrics": {"time": 0.5},
+        "images": {"phase_ends": True, "colour_by": "cell", "width_px": 2000},
+        "checkpoint": {"time": 5.0},
     }
+    return s
 
 
 FIG9_CELLS = 3
@@ -128,38 +128,27 @@ FIG9_SPREAD = 1000.0  # s
 
 def fig9():
     """Fig 9's layer at the middle of its grid (k_M^a = 5e-10, k_BM^a = 5e-11 N/m)."""
-    kinds, interactions = adhesions(5e-11, 2e-6, 5e-10, 0.2e-6)
-    kinds["set"].update({"C": {"influence_radius": 0.5e-6}, "N": {"influence_radius": 0.5e-6}})
-    return {
-        "version": 1,
-        "name": "epithelium_fig9",
-        "description": (
-            f"Fig 9: {FIG9_CELLS} of the paper's cells on a basement membrane spread for {FIG9_SPREAD:g} s "
-            "(masses x100 while they spread); delta_BM = 2 um, delta_M = 0.2 um, k_BM^a = 5e-11 N/m and "
-            "k_M^a = 5e-10 N/m (the middle of the caption's grid, examples/epithelium_fig9.sweep.json), both "
-            "adhesions read with micrometre lengths; delta_C = delta_N = 0.5 um. summary.json reports "
-            "height_over_width_mean; written by examples/epithelium_scenes.py, see "
-            "docs/experiments/epithelium_fig9.md."
-        ),
-        "dimension": 2,
-        "seed": 1,
-        "length_unit": "um",
-        "kinds": kinds,
-        "law": {"attraction_units": "si_without_radius"},
-        "interactions": interactions,
-        "builders": row(FIG9_CELLS),
-        "walls": [{"name": "bm", "kind": "BM", "normal": [0, 1], "point": [0, FLOOR]}],
-        "rules": [GROWTH, {"rule": "membrane_insertion", "params": {}, "every": 100, "phases": ["spread"]}],
-        "protocol": [
-            {"name": "grow", "stop": {"time": 0.2}},
-            {"name": "spread", "mass_scale": 100, "stop": {"time": 0.2 + FIG9_SPREAD}},
-        ],
-        "outputs": {
-            "frames": {"time": 100.0},
-            "metrics": {"time": 10.0},
-            "images": {"phase_ends": True, "colour_by": "cell", "width_px": 1600},
-        },
+    description = (
+        f"Fig 9: {FIG9_CELLS} of the paper's cells on a basement membrane spread for {FIG9_SPREAD:g} s "
+        "(masses x100 while they spread); delta_BM = 2 um, delta_M = 0.2 um, k_BM^a = 5e-11 N/m and "
+        "k_M^a = 5e-10 N/m (the middle of the caption's grid, examples/epithelium_fig9.sweep.json), both "
+        "adhesions read with micrometre lengths; delta_C = delta_N = 0.5 um. summary.json reports "
+        "height_over_width_mean; written by examples/epithelium_scenes.py, see "
+        "docs/experiments/epithelium_fig9.md."
+    )
+    s = layer("epithelium_fig9", description, 5e-11, 2e-6, 5e-10, 0.2e-6, FIG9_CELLS)
+    s["kinds"]["set"].update({"C": {"influence_radius": 0.5e-6}, "N": {"influence_radius": 0.5e-6}})
+    s["rules"] = [GROWTH, {"rule": "membrane_insertion", "params": {}, "every": 100, "phases": ["spread"]}]
+    s["protocol"] = [
+        {"name": "grow", "stop": {"time": 0.2}},
+        {"name": "spread", "mass_scale": 100, "stop": {"time": 0.2 + FIG9_SPREAD}},
+    ]
+    s["outputs"] = {
+        "frames": {"time": 100.0},
+        "metrics": {"time": 10.0},
+        "images": {"phase_ends": True, "colour_by": "cell", "width_px": 1600},
     }
+    return s
 
 
 def fig9_sweep():
