@@ -88,3 +88,38 @@ fn the_epithelium_starts_flat_and_attached() {
     let height = m["max_height_um"].as_f64().unwrap();
     assert!((height - 15.35).abs() < 0.05, "{height} um");
 }
+
+/// The Fig 9 layer (`examples/epithelium_fig9.json`) starts as three round
+/// cells on the basement membrane: `height_over_width_mean` is 1 for a ring
+/// (157 membrane particles: the extents along x and y differ by the ring's
+/// sagitta between particles, 7.5 um x (1 - cos(pi/157)) = 1.5 nm, a ratio of
+/// 1e-4), and the first 200 steps of growth move the membrane by a few nm.
+/// The spreading itself is the page's (`docs/experiments/epithelium_fig9.md`).
+#[test]
+fn the_fig9_layer_starts_as_round_cells_on_the_bm() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("fig9");
+    let sets = vec![
+        "protocol[0].stop={\"steps\":200}".into(),
+        "protocol[1].stop={\"steps\":1}".into(),
+        "outputs.frames=null".into(),
+        "outputs.images={\"phase_ends\":false}".into(),
+    ];
+    let options = tessera_cli::RunOptions {
+        scene: example("epithelium_fig9.json"),
+        out: out.clone(),
+        threads: 0,
+        seed: None,
+        sets,
+        resume: None,
+        progress: false,
+    };
+    tessera_cli::run(&options, &AtomicBool::new(false)).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let m = &summary["metrics"];
+    assert_eq!(m["cells"], 3.0);
+    assert_eq!((m["buckles"].as_f64(), m["detached_cells"].as_f64()), (Some(0.0), Some(0.0)), "{m}");
+    let shape = m["height_over_width_mean"].as_f64().unwrap();
+    assert!((shape - 1.0).abs() < 2e-3, "height over width {shape}");
+}
