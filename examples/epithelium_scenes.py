@@ -5,8 +5,10 @@ and of Fig 9 (examples/epithelium_fig9.json, whose grid is examples/epithelium_f
 Twenty of the paper's cells (a 15 um membrane ring around a 6 um nucleus, grown
 by the growth_division rule as in examples/spread_cell.json) in a row on a
 basement membrane (a wall of kind BM), between two rigid walls. After growing
-and settling, the left wall moves right and the right wall stays, to 40%
-compression of the gap between them, with a picture at 20% and 40%.
+and settling, the left wall moves right at the paper's 0.25 um/s and the right
+wall stays, to 40% compression of the gap between them, with a picture at 20%
+and 40%. The compression runs at masses x100 (dt 1.6e-3 s instead of 2.5e-5 s:
+3e5 steps for the 490 s, about 35 minutes on one core).
 
 The four adhesion sets are the Fig 10 caption's. Cell-cell adhesion is the M-M
 pair between different cells (k_M^a, delta_M), basement adhesion the M-BM pair
@@ -15,14 +17,15 @@ examples/spread_cell.json (under k alpha they are 1e-17 N and do nothing:
 docs/units.md). delta_M is also the membrane kind's influence radius.
 
 Fig 9 lays three of the same cells on a basement membrane with no side walls and
-lets them spread for 1000 s (masses x100 during the spreading, as
+lets them spread for 500 s (masses x100 during the spreading, as
 examples/spread_fig4_long.sweep.json does for one cell), with delta_BM = 2 um
 and delta_M = 0.2 um as its caption says, and the membrane_insertion rule
 relaxing the membrane. Its sweep varies k_M^a and k_BM^a over the caption's
-grid. The cytoplasm and nucleoplasm reach 0.5 um (Table 1: 2 um), the
-shortest influence radius with which a cell keeps its shape for minutes
-(docs/experiments/spread_fig4.md); the Fig 10 scenes keep Table 1's value,
-which the long runs replace with --set (docs/experiments/epithelium_fig10.md).
+grid.
+
+In all five scenes the cytoplasm and nucleoplasm reach 0.5 um (Table 1: 2 um),
+the shortest influence radius with which a cell keeps its shape for minutes
+(docs/experiments/spread_fig4.md, docs/experiments/epithelium_fig10.md).
 
     python3 examples/epithelium_scenes.py        # rewrites the five scenes
 """
@@ -83,6 +86,12 @@ def layer(name, description, k_bm, d_bm, k_m, d_m, count):
     }
 
 
+# delta_C = delta_N = 0.5 um (Table 1: 2 um): with 2 um the cytoplasm contracts
+# away from its membrane within seconds, and a minutes-long run measures that
+# collapse (docs/experiments/spread_fig4.md, epithelium_fig10.md)
+SHORT_RANGE = {"C": {"influence_radius": 0.5e-6}, "N": {"influence_radius": 0.5e-6}}
+# the compression's masses: x100 makes the paper's 490 s 3e5 steps instead of 2e7
+COMPRESSION_MASS = 100
 GROWTH = {"rule": "growth_division",
           "params": {"rate": 1e-6, "max_membrane_strain": 0.02, "targets": {"C": 726, "N": 37}},
           "every": 10, "phases": ["grow"]}
@@ -101,6 +110,7 @@ def scene(letter):
         "written by examples/epithelium_scenes.py, see docs/experiments/epithelium_fig10.md."
     )
     s = layer(f"epithelium_fig10{letter}", description, k_bm, d_bm, k_m, d_m, CELLS)
+    s["kinds"]["set"].update(SHORT_RANGE)
     s["walls"] += [
         {"name": "left", "normal": [1, 0], "point": [-half, 0]},
         {"name": "right", "normal": [-1, 0], "point": [half, 0]},
@@ -109,9 +119,10 @@ def scene(letter):
     s["protocol"] = [
         {"name": "grow", "stop": {"time": 0.2}},
         {"name": "settle", "stop": {"time": 0.3}},
-        {"name": "strain_20", "walls": {"left": [SPEED, 0]},
+        {"name": "strain_20", "walls": {"left": [SPEED, 0]}, "mass_scale": COMPRESSION_MASS,
          "stop": {"compression": {"wall": "left", "opposite": "right", "strain": 0.2}}},
-        {"name": "strain_40", "stop": {"compression": {"wall": "left", "opposite": "right", "strain": 0.4}}},
+        {"name": "strain_40", "mass_scale": COMPRESSION_MASS,
+         "stop": {"compression": {"wall": "left", "opposite": "right", "strain": 0.4}}},
     ]
     s["outputs"] = {
         "frames": {"time": 5.0},
@@ -123,7 +134,7 @@ def scene(letter):
 
 
 FIG9_CELLS = 3
-FIG9_SPREAD = 1000.0  # s
+FIG9_SPREAD = 500.0  # s
 
 
 def fig9():
@@ -137,7 +148,7 @@ def fig9():
         "docs/experiments/epithelium_fig9.md."
     )
     s = layer("epithelium_fig9", description, 5e-11, 2e-6, 5e-10, 0.2e-6, FIG9_CELLS)
-    s["kinds"]["set"].update({"C": {"influence_radius": 0.5e-6}, "N": {"influence_radius": 0.5e-6}})
+    s["kinds"]["set"].update(SHORT_RANGE)
     s["rules"] = [GROWTH, {"rule": "membrane_insertion", "params": {}, "every": 100, "phases": ["spread"]}]
     s["protocol"] = [
         {"name": "grow", "stop": {"time": 0.2}},
