@@ -15,8 +15,10 @@
 //! neighbours pulled apart across a heap or a fold of membrane are not
 //! "neighbouring membrane particles separated by a gap", and filling such
 //! gaps grew heaps of membrane without end where a strong adhesion pulled
-//! the membrane onto the basement membrane (`docs/decisions/0008-insert-only-into-open-gaps.md`). Requests go out in edge order under the smaller id of
-//! the pair, so the result does not depend on visiting order.
+//! the membrane onto the basement membrane
+//! (`docs/decisions/0008-insert-only-into-open-gaps.md`). Requests go out in
+//! edge order under the smaller id of the pair, so the result does not depend
+//! on visiting order.
 //!
 //! A particle inserted at full size overlaps each neighbour by half its
 //! radius or more. Where the dynamics are overdamped (the scene's masses)
