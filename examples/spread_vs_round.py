@@ -3,7 +3,8 @@
 
     python3 examples/spread_vs_round.py SWEEP_DIR
 
-Reads the two runs of `examples/spread_vs_round.sweep.json` (k_BM = 1e-11 N/m:
+Reads the two runs of `examples/spread_vs_round.sweep.json` or
+`examples/spread_vs_round_flat.sweep.json` (the k_BM > 0 run:
 spread; k_BM = 0: round). The plate starts clear of both cells, so the strain
 each phase names (the plate's travel over the plate-BM gap at t = 0) is not the
 cell's. This script takes each cell's own height when its compression starts
@@ -38,7 +39,7 @@ def main():
     sweep = Path(sys.argv[1])
     rows = list(csv.DictReader(open(sweep / "sweep.csv")))
     runs = {float(r["k_BM_N_per_m"]): sweep / "runs" / r["run"] for r in rows}
-    spread, round_ = curve(runs[1e-11]), curve(runs[0.0])
+    spread, round_ = curve(runs[max(runs)]), curve(runs[0.0])
     print(f"cell height as the compression starts: spread {spread[0] * 1e6:.2f} um, round {round_[0] * 1e6:.2f} um")
     print("| strain of the cell | spread: eq 13 (N) | round: eq 13 (N) | spread / round |")
     print("|---|---|---|---|")
