@@ -57,6 +57,30 @@ fn nucleus_force_rises_convexly_and_orders_by_stiffness() {
     }
 }
 
+/// Runs the bundled scene `name` with `sets`: 200 steps of growth (its first
+/// phase), one step of each of its other `phases` (indices 1 and on), no
+/// frames; returns `summary.json`'s metrics.
+fn first_steps_of(name: &str, phases: usize, extra: &[&str]) -> serde_json::Value {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let mut sets: Vec<String> = vec!["protocol[0].stop={\"steps\":200}".into(), "outputs.frames=null".into()];
+    sets.extend((1..phases).map(|i| format!("protocol[{i}].stop={{\"steps\":1}}")));
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    let options = tessera_cli::RunOptions {
+        scene: example(name),
+        out: out.clone(),
+        threads: 0,
+        seed: None,
+        sets,
+        resume: None,
+        progress: false,
+    };
+    tessera_cli::run(&options, &AtomicBool::new(false)).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    summary["metrics"].clone()
+}
+
 /// The bundled epithelium (Fig 10a) starts as a flat layer: every one of its
 /// 20 cells on the basement membrane, no buckle, and the apical height the
 /// geometry gives (ring radius 7.5 um plus the membrane particle's 0.15 um
@@ -65,24 +89,7 @@ fn nucleus_force_rises_convexly_and_orders_by_stiffness() {
 /// each). The full runs are the page's.
 #[test]
 fn the_epithelium_starts_flat_and_attached() {
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("epithelium");
-    let options = tessera_cli::RunOptions {
-        scene: example("epithelium_fig10a.json"),
-        out: out.clone(),
-        threads: 0,
-        seed: None,
-        sets: vec!["protocol[0].stop={\"steps\":200}".into(), "outputs.frames=null".into()],
-        resume: None,
-        progress: false,
-    };
-    // the later phases take one step each
-    let mut sets = options.sets.clone();
-    sets.extend((1..4).map(|i| format!("protocol[{i}].stop={{\"steps\":1}}")));
-    tessera_cli::run(&tessera_cli::RunOptions { sets, ..options }, &AtomicBool::new(false)).unwrap();
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    let m = &summary["metrics"];
+    let m = first_steps_of("epithelium_fig10a.json", 4, &[]);
     assert_eq!(m["cells"], 20.0);
     assert_eq!((m["buckles"].as_f64(), m["detached_cells"].as_f64()), (Some(0.0), Some(0.0)), "{m}");
     let height = m["max_height_um"].as_f64().unwrap();
@@ -97,27 +104,7 @@ fn the_epithelium_starts_flat_and_attached() {
 /// The spreading itself is the page's (`docs/experiments/epithelium_fig9.md`).
 #[test]
 fn the_fig9_layer_starts_as_round_cells_on_the_bm() {
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("fig9");
-    let sets = vec![
-        "protocol[0].stop={\"steps\":200}".into(),
-        "protocol[1].stop={\"steps\":1}".into(),
-        "outputs.frames=null".into(),
-        "outputs.images={\"phase_ends\":false}".into(),
-    ];
-    let options = tessera_cli::RunOptions {
-        scene: example("epithelium_fig9.json"),
-        out: out.clone(),
-        threads: 0,
-        seed: None,
-        sets,
-        resume: None,
-        progress: false,
-    };
-    tessera_cli::run(&options, &AtomicBool::new(false)).unwrap();
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    let m = &summary["metrics"];
+    let m = first_steps_of("epithelium_fig9.json", 2, &["outputs.images={\"phase_ends\":false}"]);
     assert_eq!(m["cells"], 3.0);
     assert_eq!((m["buckles"].as_f64(), m["detached_cells"].as_f64()), (Some(0.0), Some(0.0)), "{m}");
     let shape = m["height_over_width_mean"].as_f64().unwrap();
