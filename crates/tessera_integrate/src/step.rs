@@ -68,112 +68,207 @@ pub struct StepState<'a, const D: usize> {
     pub drag_force: &'a mut [Vector<D>],
 }
 
-/// Advances every particle by `dt`. `first_step` marks the first step of a run
-/// (velocity Verlet starts with a half kick). Returns the first guard violation,
-/// by packed index; the new state is then partly written and must not be kept.
-#[allow(clippy::too_many_arguments)]
+/// What a step reads besides the forces and the state it advances.
+#[derive(Clone, Copy, Debug)]
+pub struct StepInputs<'a, const D: usize> {
+    /// The scheme.
+    pub integrator: Integrator,
+    /// The time step, s.
+    pub dt: Real,
+    /// Whether this is the first step of a run (velocity Verlet starts with a half kick).
+    pub first_step: bool,
+    /// Mass and drag by kind.
+    pub motion: &'a [KindMotion],
+    /// Each particle's kind.
+    pub kind: &'a [u16],
+    /// Each particle's radius, m (the guard's step limit is a fraction of it).
+    pub radius: &'a [Real],
+    /// External force on each particle, N; empty when there is none.
+    pub external: &'a [Vector<D>],
+    /// The guard's limits.
+    pub guard: &'a Guard,
+}
+
+/// Advances every particle by `inputs.dt` under `forces`. Returns the first
+/// guard violation, by packed index; the new state is then partly written and
+/// must not be kept.
+///
+/// ```
+/// use tessera_core::Vector;
+/// use tessera_integrate::{GatheredForces, Guard, Integrator, KindMotion, StepInputs, StepState, advance};
+/// struct Push;
+/// impl GatheredForces<2> for Push {
+///     fn pair_force(&self, _: usize) -> Vector<2> { Vector::<2>::new(1.0, 0.0) }
+///     fn neighbour_mean_velocity(&self, _: usize) -> Option<Vector<2>> { None }
+/// }
+/// let motion = [KindMotion { inverse_mass: 1.0, drag: 0.0, medium_drag: 0.0, mobile: true }];
+/// let inputs = StepInputs {
+///     integrator: Integrator::PaperVerlet, dt: 0.1, first_step: true, motion: &motion,
+///     kind: &[0], radius: &[1.0], external: &[], guard: &Guard::default(),
+/// };
+/// let (x, v) = ([Vector::<2>::zeros()], [Vector::<2>::zeros()]);
+/// let mut out = [[Vector::<2>::zeros()]; 4];
+/// let [nx, nv, f, fd] = &mut out;
+/// let state = StepState { position: &x, velocity: &v, next_position: nx, next_velocity: nv, total_force: f, drag_force: fd };
+/// advance(&inputs, &Push, state).unwrap();
+/// // v = a dt = 0.1, x = v dt = 0.01
+/// assert!((out[0][0].x - 0.01).abs() < 1e-15 && (out[1][0].x - 0.1).abs() < 1e-15);
+/// ```
 pub fn advance<const D: usize, G: GatheredForces<D>>(
-    integrator: Integrator,
-    dt: Real,
-    first_step: bool,
-    motion: &[KindMotion],
-    kind: &[u16],
-    radius: &[Real],
-    external: &[Vector<D>],
+    inputs: &StepInputs<D>,
     forces: &G,
-    guard: &Guard,
     state: StepState<D>,
 ) -> Result<(), GuardViolation> {
-    let StepState { position, velocity, next_position, next_velocity, total_force, drag_force } = state;
-    let violations: Vec<Option<GuardViolation>> = next_position
-        .par_chunks_mut(PARALLEL_CHUNK)
-        .zip(next_velocity.par_chunks_mut(PARALLEL_CHUNK))
-        .zip(total_force.par_chunks_mut(PARALLEL_CHUNK))
-        .zip(drag_force.par_chunks_mut(PARALLEL_CHUNK))
-        .enumerate()
-        .map(|(chunk, (((nx, nv), f), fd))| {
-            let start = chunk * PARALLEL_CHUNK;
-            let (x, v) = (&position[start..start + nx.len()], &velocity[start..start + nx.len()]);
-            let mut first = None;
-            for k in 0..x.len() {
-                let i = start + k;
-                let m = &motion[kind[i] as usize];
-                let ext = external.get(i).copied().unwrap_or_else(Vector::zeros);
-                let pair = forces.pair_force(i) + ext;
-                let mean = forces.neighbour_mean_velocity(i);
-                let relative = |v: &Vector<D>| mean.map_or_else(Vector::zeros, |mean| (mean - v) * m.drag);
-                if !m.mobile {
-                    fd[k] = relative(&v[k]);
-                    f[k] = pair + fd[k];
-                    nx[k] = x[k];
-                    nv[k] = Vector::zeros();
-                    continue;
-                }
-                let (before, mut vk) = (x[k], v[k]);
-                match integrator {
-                    Integrator::PaperVerlet | Integrator::VelocityVerlet => {
-                        fd[k] = relative(&vk) - vk * m.medium_drag;
-                        f[k] = pair + fd[k];
-                        let a = f[k] * m.inverse_mass;
-                        if integrator == Integrator::PaperVerlet {
-                            vk += a * dt;
-                        } else {
-                            let half = a * (0.5 * dt);
-                            let synchronised = if first_step { vk } else { vk + half };
-                            vk = synchronised + half;
-                        }
-                    }
-                    Integrator::Overdamped => {
-                        let (drive, g) = match mean {
-                            Some(mean) => (pair + mean * m.drag, m.drag + m.medium_drag),
-                            None => (pair, m.medium_drag),
-                        };
-                        vk = drive / g;
-                        fd[k] = relative(&vk) - vk * m.medium_drag;
-                        f[k] = pair + fd[k];
-                    }
-                }
-                nv[k] = vk;
-                nx[k] = before + vk * dt;
-                if first.is_none() {
-                    first = check(i, &before, &nx[k], &nv[k], &f[k], guard.max_step_fraction * radius[i]);
-                }
-            }
-            first
-        })
-        .collect();
-    match violations.into_iter().flatten().next() {
-        Some(v) => Err(v),
-        None => Ok(()),
+    // one loop per scheme, with its branches decided outside it
+    match inputs.integrator {
+        Integrator::PaperVerlet => inputs.run::<FullKick, G>(forces, state),
+        Integrator::VelocityVerlet if inputs.first_step => inputs.run::<HalfKicks<true>, G>(forces, state),
+        Integrator::VelocityVerlet => inputs.run::<HalfKicks<false>, G>(forces, state),
+        Integrator::Overdamped => inputs.run::<Overdamped, G>(forces, state),
     }
 }
 
+/// How a scheme turns the forces on a mobile particle into its new velocity.
+trait Scheme {
+    /// The new velocity and the drag force (relative and medium) that the
+    /// total force includes, from the pair force `pair`, the neighbours' mean
+    /// velocity `mean` and the velocity `v` at the start of the step.
+    fn kick<const D: usize>(
+        pair: Vector<D>,
+        mean: Option<Vector<D>>,
+        m: &KindMotion,
+        v: Vector<D>,
+        dt: Real,
+    ) -> (Vector<D>, Vector<D>);
+}
+
+/// The drag of eqs 8 and 11 on a particle moving at `v`: relative (towards
+/// the neighbours' mean velocity) and medium.
 #[inline]
-fn check<const D: usize>(
-    i: usize,
-    before: &Vector<D>,
-    after: &Vector<D>,
-    v: &Vector<D>,
-    f: &Vector<D>,
-    limit: Real,
-) -> Option<GuardViolation> {
-    let finite = |w: &Vector<D>| w.iter().all(|c| c.is_finite());
-    if !(finite(after) && finite(v) && finite(f)) {
-        return Some(GuardViolation {
-            index: i,
-            quantity: InstabilityQuantity::NonFinite,
-            value: Real::NAN,
-            limit: Real::MAX,
-        });
+fn drag_at<const D: usize>(mean: Option<Vector<D>>, m: &KindMotion, v: &Vector<D>) -> Vector<D> {
+    relative_drag(mean, m, v) - v * m.medium_drag
+}
+
+#[inline]
+fn relative_drag<const D: usize>(mean: Option<Vector<D>>, m: &KindMotion, v: &Vector<D>) -> Vector<D> {
+    mean.map_or_else(Vector::zeros, |mean| (mean - v) * m.drag)
+}
+
+/// [`Integrator::PaperVerlet`]: one whole kick with the force at the start.
+struct FullKick;
+
+impl Scheme for FullKick {
+    #[inline]
+    fn kick<const D: usize>(
+        pair: Vector<D>,
+        mean: Option<Vector<D>>,
+        m: &KindMotion,
+        v: Vector<D>,
+        dt: Real,
+    ) -> (Vector<D>, Vector<D>) {
+        let drag = drag_at(mean, m, &v);
+        (v + (pair + drag) * m.inverse_mass * dt, drag)
     }
-    // the square root only for a step that fails
-    let step2 = (after - before).norm_squared();
-    (step2 > limit * limit).then(|| GuardViolation {
-        index: i,
-        quantity: InstabilityQuantity::StepDisplacement,
-        value: step2.sqrt(),
-        limit,
-    })
+}
+
+/// [`Integrator::VelocityVerlet`]: the half kick that ends the last step
+/// (none on the first step of a run), then the half kick that starts this one.
+struct HalfKicks<const FIRST: bool>;
+
+impl<const FIRST: bool> Scheme for HalfKicks<FIRST> {
+    #[inline]
+    fn kick<const D: usize>(
+        pair: Vector<D>,
+        mean: Option<Vector<D>>,
+        m: &KindMotion,
+        v: Vector<D>,
+        dt: Real,
+    ) -> (Vector<D>, Vector<D>) {
+        let drag = drag_at(mean, m, &v);
+        let half = (pair + drag) * m.inverse_mass * (0.5 * dt);
+        let synchronised = if FIRST { v } else { v + half };
+        (synchronised + half, drag)
+    }
+}
+
+/// [`Integrator::Overdamped`]: the velocity at which drag balances the force.
+struct Overdamped;
+
+impl Scheme for Overdamped {
+    #[inline]
+    fn kick<const D: usize>(
+        pair: Vector<D>,
+        mean: Option<Vector<D>>,
+        m: &KindMotion,
+        _: Vector<D>,
+        _: Real,
+    ) -> (Vector<D>, Vector<D>) {
+        let v = match mean {
+            Some(mean) => (pair + mean * m.drag) / (m.drag + m.medium_drag),
+            None => pair / m.medium_drag,
+        };
+        (v, drag_at(mean, m, &v))
+    }
+}
+
+impl<const D: usize> StepInputs<'_, D> {
+    fn run<S: Scheme, G: GatheredForces<D>>(&self, forces: &G, state: StepState<D>) -> Result<(), GuardViolation> {
+        let StepState { position, velocity, next_position, next_velocity, total_force, drag_force } = state;
+        let violations: Vec<Option<GuardViolation>> = next_position
+            .par_chunks_mut(PARALLEL_CHUNK)
+            .zip(next_velocity.par_chunks_mut(PARALLEL_CHUNK))
+            .zip(total_force.par_chunks_mut(PARALLEL_CHUNK))
+            .zip(drag_force.par_chunks_mut(PARALLEL_CHUNK))
+            .enumerate()
+            .map(|(chunk, (((nx, nv), f), fd))| {
+                let start = chunk * PARALLEL_CHUNK;
+                let (x, v) = (&position[start..start + nx.len()], &velocity[start..start + nx.len()]);
+                let mut first = None;
+                for k in 0..x.len() {
+                    let i = start + k;
+                    let m = &self.motion[self.kind[i] as usize];
+                    let pair = forces.pair_force(i) + self.external.get(i).copied().unwrap_or_else(Vector::zeros);
+                    let mean = forces.neighbour_mean_velocity(i);
+                    if !m.mobile {
+                        fd[k] = relative_drag(mean, m, &v[k]);
+                        f[k] = pair + fd[k];
+                        nx[k] = x[k];
+                        nv[k] = Vector::zeros();
+                        continue;
+                    }
+                    let (vk, drag) = S::kick(pair, mean, m, v[k], self.dt);
+                    fd[k] = drag;
+                    f[k] = pair + drag;
+                    nv[k] = vk;
+                    nx[k] = x[k] + vk * self.dt;
+                    // one comparison in the common case: a non-finite force or
+                    // velocity makes the step non-finite, which fails it too
+                    let limit = self.guard.max_step_fraction * self.radius[i];
+                    let step2 = (nx[k] - x[k]).norm_squared();
+                    if !(step2 <= limit * limit) && first.is_none() {
+                        first = Some(violation(i, step2, &[nx[k], nv[k], f[k]], limit));
+                    }
+                }
+                first
+            })
+            .collect();
+        match violations.into_iter().flatten().next() {
+            Some(v) => Err(v),
+            None => Ok(()),
+        }
+    }
+}
+
+/// What broke the guard for particle `i`, whose step (squared) `step2`
+/// failed the comparison with `limit`: a non-finite position, velocity or
+/// force, or else a step too long.
+#[cold]
+fn violation<const D: usize>(i: usize, step2: Real, state: &[Vector<D>], limit: Real) -> GuardViolation {
+    if state.iter().any(|w| w.iter().any(|c| !c.is_finite())) {
+        GuardViolation { index: i, quantity: InstabilityQuantity::NonFinite, value: Real::NAN, limit: Real::MAX }
+    } else {
+        GuardViolation { index: i, quantity: InstabilityQuantity::StepDisplacement, value: step2.sqrt(), limit }
+    }
 }
 
 #[cfg(test)]
@@ -203,8 +298,17 @@ mod tests {
             total_force: &mut f,
             drag_force: &mut fd,
         };
-        advance(integrator, 0.1, first, &motion, &[0], &[100.0], &[], &Spring(force), &Guard::default(), state)
-            .unwrap();
+        let inputs = StepInputs {
+            integrator,
+            dt: 0.1,
+            first_step: first,
+            motion: &motion,
+            kind: &[0],
+            radius: &[100.0],
+            external: &[],
+            guard: &Guard::default(),
+        };
+        advance(&inputs, &Spring(force), state).unwrap();
         (nx[0].x, nv[0].x)
     }
 
@@ -235,18 +339,17 @@ mod tests {
                 total_force: f,
                 drag_force: fd,
             };
-            advance(
-                Integrator::PaperVerlet,
-                1.0,
-                true,
-                &motion,
-                &[0; 3],
-                &[1.0; 3],
-                &[],
-                &Spring(force),
-                &Guard::default(),
-                state,
-            )
+            let inputs = StepInputs {
+                integrator: Integrator::PaperVerlet,
+                dt: 1.0,
+                first_step: true,
+                motion: &motion,
+                kind: &[0; 3],
+                radius: &[1.0; 3],
+                external: &[],
+                guard: &Guard::default(),
+            };
+            advance(&inputs, &Spring(force), state)
         };
         let err = run(Real::NAN).unwrap_err();
         assert_eq!((err.index, err.quantity), (0, InstabilityQuantity::NonFinite));

@@ -15,9 +15,9 @@ use tessera_core::{
     CellId, CellMember, ContactForce, ExternalForce, Force, InstabilityError, InstabilityQuantity, Kind, PackSlot,
     Particle, ParticleId, Position, Radius, Real, Vector, Velocity,
 };
-use tessera_integrate::{GatheredForces, StepState, advance};
+use tessera_integrate::{GatheredForces, StepInputs, StepState, advance};
 use tessera_mechanics::{
-    CriticalSource, CriticalStep, ForceModel, PairLaw, PairSums, kernel,
+    CriticalSource, CriticalStep, ForceModel, PairForce, PairLaw, PairSum, PairSums, kernel,
     timestep::{SceneExtent, configuration_bound, configuration_critical_step, name_stiffest_partner},
     wall::wall_forces,
 };
@@ -323,29 +323,37 @@ pub(crate) fn forces<L: PairLaw, const D: usize>(
     packed.sums = sums;
 }
 
-/// The gathered sums as the integrator reads them.
-struct Gathered<'a, const D: usize> {
-    sums: &'a PairSums<D>,
+/// The pair forces alone, as the integrator reads them (no relative drag).
+struct ForcesOnly<'a, const D: usize>(&'a [PairForce<D>]);
+
+impl<const D: usize> GatheredForces<D> for ForcesOnly<'_, D> {
+    #[inline]
+    fn pair_force(&self, i: usize) -> Vector<D> {
+        self.0[i].0
+    }
+
+    #[inline]
+    fn neighbour_mean_velocity(&self, _: usize) -> Option<Vector<D>> {
+        None
+    }
+}
+
+/// The whole gathered sums, with the drag neighbourhood where drag is on.
+struct WholeSums<'a, const D: usize> {
+    sums: &'a [PairSum<D>],
     drag: bool,
 }
 
-impl<const D: usize> GatheredForces<D> for Gathered<'_, D> {
+impl<const D: usize> GatheredForces<D> for WholeSums<'_, D> {
     #[inline]
     fn pair_force(&self, i: usize) -> Vector<D> {
-        match self.sums {
-            PairSums::Force(forces) => forces[i].0,
-            PairSums::Full(sums) => sums[i].force,
-        }
+        self.sums[i].force
     }
 
     #[inline]
     fn neighbour_mean_velocity(&self, i: usize) -> Option<Vector<D>> {
-        match self.sums {
-            PairSums::Full(sums) if self.drag && sums[i].neighbours > 0 => {
-                Some(sums[i].velocity_sum / sums[i].neighbours as Real)
-            }
-            _ => None,
-        }
+        let sum = &self.sums[i];
+        (self.drag && sum.neighbours > 0).then(|| sum.velocity_sum / sum.neighbours as Real)
     }
 }
 
@@ -367,7 +375,16 @@ pub(crate) fn integrate<L: PairLaw, const D: usize>(
     packed.drag_force.resize(n, Vector::zeros());
     packed.spare_state.0.resize(n, Vector::zeros());
     packed.spare_state.1.resize(n, Vector::zeros());
-    let gathered = Gathered { sums: &packed.sums, drag: model.drag };
+    let inputs = StepInputs {
+        integrator: settings.integrator,
+        dt: settings.dt,
+        first_step: packed.first_step,
+        motion: &model.motion,
+        kind: &packed.kind,
+        radius: &packed.radius,
+        external: &packed.external,
+        guard: &settings.guard,
+    };
     let state = StepState {
         position: &packed.position,
         velocity: &packed.velocity,
@@ -376,18 +393,11 @@ pub(crate) fn integrate<L: PairLaw, const D: usize>(
         total_force: &mut packed.total_force,
         drag_force: &mut packed.drag_force,
     };
-    let result = advance(
-        settings.integrator,
-        settings.dt,
-        packed.first_step,
-        &model.motion,
-        &packed.kind,
-        &packed.radius,
-        &packed.external,
-        &gathered,
-        &settings.guard,
-        state,
-    );
+    // the integrator's loop is compiled for what the force pass gathered
+    let result = match &packed.sums {
+        PairSums::Force(forces) => advance(&inputs, &ForcesOnly(forces), state),
+        PairSums::Full(sums) => advance(&inputs, &WholeSums { sums, drag: model.drag }, state),
+    };
     match result {
         Ok(()) => {
             // the new state in, the state at the start of the step kept beside it
