@@ -14,6 +14,8 @@
 //! one set of coefficients reads no partner's kind or cell, and in a periodic
 //! box only the rows near a face take periodic images.
 
+use std::ops::Range;
+
 use tessera_core::{Boundary, Real, Vector, boundary::near_image};
 use tessera_spatial::{Absorb, VerletList, Window, for_each_pair};
 
@@ -303,43 +305,32 @@ fn gather<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, const CONT
     out: &mut [S],
 ) {
     match table.uniform() {
-        Some(c) => {
-            for_each_pair(list, out, |i, window| row::<L, D, S, DRAG, CONTACT>(law, &Uniform(c), p, list, i, window))
-        }
-        None => {
-            for_each_pair(list, out, |i, window| row::<L, D, S, DRAG, CONTACT>(law, &Lookup(table), p, list, i, window))
-        }
+        Some(c) => for_each_pair(list, out, |rows, window| {
+            forward_passes::<L, D, S, DRAG, CONTACT>(law, &Uniform(c), p, list, rows, window)
+        }),
+        None => for_each_pair(list, out, |rows, window| {
+            forward_passes::<L, D, S, DRAG, CONTACT>(law, &Lookup(table), p, list, rows, window)
+        }),
     }
 }
 
-/// The forward pass of particle `i`, taking periodic images only where `i`
-/// lies near a face of a periodic box ([`VerletList::image_margin`]).
+/// The forward passes of the particles `rows`, each taking periodic images
+/// only where its row crossed a face of a periodic box ([`VerletList::crosses_face`]).
 #[inline]
-fn row<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, const CONTACT: bool>(
+fn forward_passes<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, const CONTACT: bool>(
     law: &L,
     coefficients: &impl PairCoefficients<L::Coefficients>,
     p: &PackedParticles<D>,
     list: &VerletList,
-    i: usize,
+    rows: Range<usize>,
     window: &mut Window<S>,
 ) {
-    if needs_image(p, list, i) {
-        forward_pass::<L, D, S, DRAG, CONTACT, true>(law, coefficients, p, list, i, window)
-    } else {
-        forward_pass::<L, D, S, DRAG, CONTACT, false>(law, coefficients, p, list, i, window)
-    }
-}
-
-/// Whether particle `i`'s listed separations may cross a face of a periodic
-/// box, so that they need their minimum image ([`VerletList::image_margin`]).
-#[inline]
-pub(crate) fn needs_image<const D: usize>(p: &PackedParticles<D>, list: &VerletList, i: usize) -> bool {
-    match p.boundary {
-        Boundary::Periodic { origin, lengths } => {
-            let (x, margin) = (p.position[i] - origin, list.image_margin());
-            (0..D).any(|k| x[k] < margin || x[k] > lengths[k] - margin)
+    for i in rows {
+        if list.crosses_face(i) {
+            forward_pass::<L, D, S, DRAG, CONTACT, true>(law, coefficients, p, list, i, window)
+        } else {
+            forward_pass::<L, D, S, DRAG, CONTACT, false>(law, coefficients, p, list, i, window)
         }
-        Boundary::Open => false,
     }
 }
 
@@ -509,15 +500,16 @@ mod tests {
         let PairSums::Full(fast) = fast else { panic!("drag and contact gather every sum") };
         // the general path: coefficients looked up per pair, every row imaged
         let mut general = vec![PairSum::default(); n];
-        for_each_pair(&list, &mut general, |i, window| {
-            forward_pass::<PaperLaw, 2, PairSum<2>, true, true, true>(&law, &Lookup(&table), &p, &list, i, window)
+        for_each_pair(&list, &mut general, |rows, window| {
+            for i in rows {
+                forward_pass::<PaperLaw, 2, PairSum<2>, true, true, true>(&law, &Lookup(&table), &p, &list, i, window)
+            }
         });
         assert_eq!(fast, general);
         // the box is small enough that rows near its faces take images, and
         // large enough that others do not
-        let margin = list.image_margin();
-        let near = x.iter().filter(|x| x.iter().any(|&c| c < margin || c > 20.0 * 1.8 * radius - margin)).count();
-        assert!(near > 0 && near < n, "{near} of {n} rows near a face");
+        let crossing = (0..n).filter(|&i| list.crosses_face(i)).count();
+        assert!(crossing > 0 && crossing < n, "{crossing} of {n} rows across a face");
         // and pairs across the faces do act
         assert!(fast.iter().all(|s| s.neighbours >= 4), "every particle has its lattice neighbours");
         // without drag and contact output, the force alone, to the same bits

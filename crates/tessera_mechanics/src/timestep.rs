@@ -21,7 +21,7 @@ use tessera_spatial::{Absorb, CHUNK, VerletList, Window, for_each_pair};
 
 use crate::{
     InteractionTable, PackedParticles, PairLaw, Relation, Wall,
-    kernel::{Lookup, PairCoefficients, Uniform, needs_image},
+    kernel::{Lookup, PairCoefficients, Uniform},
     law::equivalent_radius,
 };
 
@@ -256,11 +256,11 @@ pub fn configuration_bound<L: PairLaw, const D: usize>(
         (0..kinds * kinds).map(|k| coupling(dynamics, &scene.inertia[k / kinds], &scene.inertia[k % kinds])).collect();
     let mut rows = vec![Contacts::default(); p.len()];
     match table.uniform() {
-        Some(c) => for_each_pair(list, &mut rows, |i, window| {
-            pair_contacts(law, &Uniform(c), &couplings, p, list, scene, i, window)
+        Some(c) => for_each_pair(list, &mut rows, |range, window| {
+            range.for_each(|i| pair_contacts(law, &Uniform(c), &couplings, p, list, scene, i, window))
         }),
-        None => for_each_pair(list, &mut rows, |i, window| {
-            pair_contacts(law, &Lookup(table), &couplings, p, list, scene, i, window)
+        None => for_each_pair(list, &mut rows, |range, window| {
+            range.for_each(|i| pair_contacts(law, &Lookup(table), &couplings, p, list, scene, i, window))
         }),
     }
     let per_chunk: Vec<CriticalStep> = rows
@@ -335,7 +335,7 @@ fn pair_contacts<L: PairLaw, const D: usize>(
 ) {
     let (ki, ci) = (p.kind[i], p.cell[i]);
     let kinds = scene.inertia.len();
-    let image = needs_image(p, list, i);
+    let image = list.crosses_face(i);
     let mut mine = Contacts::default();
     for &j in list.forward(i) {
         let j = j as usize;

@@ -29,6 +29,9 @@ pub struct CellGrid<const D: usize> {
     /// `cell_start[c]..cell_start[c+1]` indexes `members` for cell `c`.
     cell_start: Vec<u32>,
     members: Vec<u32>,
+    /// The linear offsets of the 3^D cells of a block around a cell inside
+    /// the grid on every axis, in the order of the general walk.
+    interior_block: Vec<isize>,
 }
 
 impl<const D: usize> CellGrid<D> {
@@ -80,7 +83,15 @@ impl<const D: usize> CellGrid<D> {
             None => 1.0 / side,
             Some(l) => dims[d] as Real / l[d],
         });
-        let mut grid = Self { origin, inv_cell, dims, periodic, cell_start: Vec::new(), members: Vec::new() };
+        let mut grid = Self {
+            origin,
+            inv_cell,
+            dims,
+            periodic,
+            cell_start: Vec::new(),
+            members: Vec::new(),
+            interior_block: interior_block(&dims),
+        };
         let n_cells = dims.iter().product::<usize>();
         let cells: Vec<usize> = positions.par_iter().map(|x| grid.linear(grid.cell_of(x))).collect();
         let mut start = vec![0u32; n_cells + 1];
@@ -139,11 +150,6 @@ impl<const D: usize> CellGrid<D> {
         c.iter().zip(&self.dims).fold(0, |index, (&c, &n)| index * n + c)
     }
 
-    /// The longest side of a cell, m: at least the `cell_size` asked for.
-    pub fn largest_side(&self) -> Real {
-        self.inv_cell.iter().map(|&inv| 1.0 / inv).fold(0.0, Real::max)
-    }
-
     /// Number of cells along each axis.
     pub fn dims(&self) -> [usize; D] {
         self.dims
@@ -170,6 +176,20 @@ impl<const D: usize> CellGrid<D> {
     /// least three cells ([`Self::images_by_cell`]).
     #[inline]
     fn for_each_adjacent_cell_shifted(&self, c: [usize; D], mut visit: impl FnMut(usize, Vector<D>)) {
+        if (0..D).all(|d| c[d] >= 1 && c[d] + 1 < self.dims[d]) {
+            // inside on every axis: fixed offsets, no wrap, no shift
+            let centre = self.linear(c) as isize;
+            for &offset in &self.interior_block {
+                visit((centre + offset) as usize, Vector::<D>::zeros());
+            }
+        } else {
+            self.walk_block_shifted(c, visit)
+        }
+    }
+
+    /// The block of [`Self::for_each_adjacent_cell_shifted`] for any cell,
+    /// by walking the axes.
+    fn walk_block_shifted(&self, c: [usize; D], mut visit: impl FnMut(usize, Vector<D>)) {
         // per axis, the (at most 3) distinct coordinates of the block and their shifts
         let mut axis = [[(0usize, 0.0); 3]; D];
         let mut count = [0usize; D];
@@ -287,6 +307,30 @@ impl<const D: usize> CellGrid<D> {
     }
 }
 
+/// The linear offsets of the block of cells around a cell that lies inside a
+/// grid of `dims` on every axis: each axis in turn from below to above, the
+/// first axis slowest, as [`CellGrid::for_each_adjacent_cell_shifted`] walks
+/// every other block.
+fn interior_block<const D: usize>(dims: &[usize; D]) -> Vec<isize> {
+    // the stride of each axis in the row-major linear index
+    let mut stride = [1isize; D];
+    for d in (0..D.saturating_sub(1)).rev() {
+        stride[d] = stride[d + 1] * dims[d + 1] as isize;
+    }
+    let count = 3usize.pow(D as u32);
+    (0..count)
+        .map(|k| {
+            let mut rest = k;
+            let mut offset = 0;
+            for d in (0..D).rev() {
+                offset += ((rest % 3) as isize - 1) * stride[d];
+                rest /= 3;
+            }
+            offset
+        })
+        .collect()
+}
+
 fn bounding_box<const D: usize>(positions: &[Vector<D>]) -> (Vector<D>, Vector<D>) {
     let mut lo = Vector::<D>::repeat(Real::INFINITY);
     let mut hi = Vector::<D>::repeat(Real::NEG_INFINITY);
@@ -306,6 +350,25 @@ fn dims_for<const D: usize>(extent: &Vector<D>, side: Real) -> [usize; D] {
 
 #[cfg(test)]
 mod tests {
+    /// Every cell inside a grid gets, from the fixed offsets, the block the
+    /// general walk gives it, in the same order.
+    #[test]
+    fn interior_blocks_are_the_walked_blocks() {
+        let b = Boundary::Periodic { origin: Vector::<3>::zeros(), lengths: Vector::<3>::new(5.0, 4.0, 6.0) };
+        // enough particles that the grid may have a cell per unit volume
+        let grid = CellGrid::build_in(&vec![Vector::<3>::zeros(); 120], 1.0, &b);
+        assert_eq!(grid.dims, [5, 4, 6]);
+        let mut inside = 0;
+        for c in (0..5).flat_map(|x| (0..4).flat_map(move |y| (0..6).map(move |z| [x, y, z]))) {
+            let (mut fast, mut walked) = (Vec::new(), Vec::new());
+            grid.for_each_adjacent_cell_shifted(c, |cell, shift| fast.push((cell, shift)));
+            grid.walk_block_shifted(c, |cell, shift| walked.push((cell, shift)));
+            assert_eq!(fast, walked, "cell {c:?}");
+            inside += usize::from((0..3).all(|d| c[d] >= 1 && c[d] + 1 < grid.dims[d]));
+        }
+        assert_eq!(inside, 3 * 2 * 4);
+    }
+
     use super::*;
 
     #[test]

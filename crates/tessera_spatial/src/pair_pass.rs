@@ -76,10 +76,12 @@ impl<T> Window<'_, T> {
     }
 }
 
-/// Calls `visit(i, window)` for every particle `i` of `list`, with a window
-/// holding `out[i]` and the values of all of `i`'s forward partners
-/// ([`VerletList::forward`]). Particles run in ascending order within a
-/// segment; segments run in parallel, colour by colour. `out` has one value
+/// Calls `visit(rows, window)` for consecutive ranges of particles that
+/// together cover every particle of `list` once, with a window holding
+/// `out[i]` and the values of all forward partners ([`VerletList::forward`])
+/// of each `i` in `rows`. `visit` walks `rows` in ascending order (one call
+/// per range lets it keep what every row reads out of the loop over rows);
+/// ranges run in parallel, colour by colour. `out` has one value
 /// per particle of the list; each starts from `T::default()` (the first
 /// colour's windows cover every value once and reset theirs as they start,
 /// so the reset takes no pass of its own) and ends with the terms `visit`
@@ -92,15 +94,17 @@ impl<T> Window<'_, T> {
 /// let list = VerletList::build(&x, 1.5, 0.0, |_, _| Some(1.5));
 /// // count each particle's neighbours from the pairs, both sides at once
 /// let mut count = vec![7u32; x.len()]; // reset to 0 by the pass
-/// for_each_pair(&list, &mut count, |i, window| {
-///     for &j in list.forward(i) {
-///         *window.at(i) += 1;
-///         *window.at(j as usize) += 1;
+/// for_each_pair(&list, &mut count, |rows, window| {
+///     for i in rows {
+///         for &j in list.forward(i) {
+///             *window.at(i) += 1;
+///             *window.at(j as usize) += 1;
+///         }
 ///     }
 /// });
 /// assert_eq!((count[0], count[500], count[999]), (1, 2, 1));
 /// ```
-pub fn for_each_pair<T>(list: &VerletList, out: &mut [T], visit: impl Fn(usize, &mut Window<T>) + Sync)
+pub fn for_each_pair<T>(list: &VerletList, out: &mut [T], visit: impl Fn(Range<usize>, &mut Window<T>) + Sync)
 where
     T: Absorb + Clone + Default + Send + Sync,
 {
@@ -115,9 +119,7 @@ where
                 // the first colour's windows partition the values
                 window.ahead.fill(T::default());
             }
-            for i in window.particles.clone() {
-                visit(i, &mut window);
-            }
+            visit(window.particles.clone(), &mut window);
         });
     }
 }
@@ -125,7 +127,7 @@ where
 /// The pass of a compact blob: [`LANES`] blocks, each into a private buffer
 /// covering its particles and the span after them (cyclically), absorbed
 /// into `out` (reset first) in block order.
-fn through_buffers<T>(span: usize, out: &mut [T], visit: impl Fn(usize, &mut Window<T>) + Sync)
+fn through_buffers<T>(span: usize, out: &mut [T], visit: impl Fn(Range<usize>, &mut Window<T>) + Sync)
 where
     T: Absorb + Clone + Default + Send + Sync,
 {
@@ -140,9 +142,7 @@ where
             let split = (n - start).min(buffer.len());
             let (ahead, wrapped) = buffer.split_at_mut(split);
             let mut window = Window { start, ahead, wrapped, particles: start..bounds[k + 1] };
-            for i in window.particles.clone() {
-                visit(i, &mut window);
-            }
+            visit(window.particles.clone(), &mut window);
             buffer
         })
         .collect();
@@ -263,10 +263,12 @@ mod tests {
         let list = VerletList::build(&x, 1.0, 0.0, |_, _| Some(1.0));
         assert_eq!(Layout::new(x.len(), list.forward_span()).segments(), 1);
         let mut count = vec![0u32; x.len()];
-        for_each_pair(&list, &mut count, |i, window| {
-            for &j in list.forward(i) {
-                *window.at(i) += 1;
-                *window.at(j as usize) += 1;
+        for_each_pair(&list, &mut count, |rows, window| {
+            for i in rows {
+                for &j in list.forward(i) {
+                    *window.at(i) += 1;
+                    *window.at(j as usize) += 1;
+                }
             }
         });
         assert!(count.iter().all(|&c| c as usize == x.len() - 1));
@@ -294,11 +296,13 @@ mod tests {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             let mut sums = vec![Sum::default(); x.len()];
             pool.install(|| {
-                for_each_pair(&list, &mut sums, |i, window| {
-                    for &j in list.forward(i) {
-                        let term = 1.0 / (1.0 + (i as f64 - j as f64).abs());
-                        window.at(i).0 += term;
-                        window.at(j as usize).0 += term;
+                for_each_pair(&list, &mut sums, |rows, window| {
+                    for i in rows {
+                        for &j in list.forward(i) {
+                            let term = 1.0 / (1.0 + (i as f64 - j as f64).abs());
+                            window.at(i).0 += term;
+                            window.at(j as usize).0 += term;
+                        }
                     }
                 })
             });

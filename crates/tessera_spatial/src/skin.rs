@@ -49,12 +49,13 @@ impl<const D: usize> SkinTracker<D> {
         }
         let half = 0.5 * self.skin;
         positions.par_chunks(CHUNK).zip(radii.par_chunks(CHUNK)).enumerate().any(|(c, (x, r))| {
-            let base = c * CHUNK;
-            x.iter().zip(r).enumerate().any(|(k, (x, r))| {
-                let i = base + k;
-                // |dx| + grow > half, without a square root
-                let room = half - (r - self.radii[i]).max(0.0);
-                room < 0.0 || (x - self.positions[i]).norm_squared() > room * room
+            let at_build = c * CHUNK..c * CHUNK + x.len();
+            let (x0, r0) = (&self.positions[at_build.clone()], &self.radii[at_build]);
+            // |dx| + grow > half, without a square root, and without a branch
+            // per particle (a chunk is tested whole)
+            x.iter().zip(r).zip(x0.iter().zip(r0)).fold(false, |past, ((x, r), (x0, r0))| {
+                let room = half - (r - r0).max(0.0);
+                past | (room < 0.0) | ((x - x0).norm_squared() > room * room)
             })
         })
     }

@@ -42,9 +42,9 @@ pub struct VerletList {
     /// One more than the largest cyclic index gap of a forward pair (see
     /// [`Self::forward`]).
     forward_span: usize,
-    /// How far inside every face of a periodic box a particle needs no image
-    /// for its listed separations (see [`Self::image_margin`]).
-    image_margin: Real,
+    /// Per particle, whether any of its forward separations crossed a face
+    /// of a periodic box when the list was built (see [`Self::crosses_face`]).
+    crosses: Vec<bool>,
     /// Both sides of every pair, made on first request.
     full: OnceLock<FullNeighbours>,
 }
@@ -85,12 +85,13 @@ impl VerletList {
     {
         let n = positions.len();
         let search = Search { grid, positions, skin, by_cell: grid.images_by_cell(positions) };
-        let chunks: Vec<(Vec<u32>, Vec<u32>, usize)> = (0..n.div_ceil(CHUNK))
+        let chunks: Vec<BlockRows> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|chunk| {
                 let start = chunk * CHUNK;
                 let end = (start + CHUNK).min(n);
                 let mut ends = Vec::with_capacity(end - start);
+                let mut crosses = Vec::with_capacity(end - start);
                 let mut found = Vec::new();
                 let mut span = 1;
                 let mut cells = AdjacentCells::default();
@@ -103,28 +104,30 @@ impl VerletList {
                         (last > i && first <= i + reach) || (i + reach >= n && first <= i + reach - n)
                     };
                     let adjacent = cells.around(grid, &search.positions[i]);
-                    search.neighbours(&range, i, adjacent, may_hold, forward, |j| {
+                    let mut crossed = false;
+                    search.neighbours(&range, i, adjacent, may_hold, forward, |j, imaged| {
                         span = span.max(cyclic_gap(n, i, j as usize) + 1);
+                        crossed |= imaged;
                         found.push(j)
                     });
                     ends.push(found.len() as u32);
+                    crosses.push(crossed);
                 }
                 found.shrink_to_fit();
-                (ends, found, span)
+                BlockRows { ends, found, crosses, span }
             })
             .collect();
         let mut ends = Vec::with_capacity(n);
+        let mut crosses = Vec::with_capacity(n);
         let mut blocks = Vec::with_capacity(chunks.len());
         let mut forward_span = 1;
-        for (block_ends, found, span) in chunks {
-            ends.extend_from_slice(&block_ends);
-            blocks.push(found);
-            forward_span = forward_span.max(span);
+        for block in chunks {
+            ends.extend_from_slice(&block.ends);
+            crosses.extend_from_slice(&block.crosses);
+            blocks.push(block.found);
+            forward_span = forward_span.max(block.span);
         }
-        // a listed pair is at most a cell side apart when listed, and each
-        // particle moves less than half the skin before the next rebuild
-        let image_margin = grid.largest_side() + skin;
-        Self { blocks, ends, forward_span, image_margin, full: OnceLock::new() }
+        Self { blocks, ends, forward_span, crosses, full: OnceLock::new() }
     }
 
     /// The number of directed (i, j) entries [`Self::build_in`] would list,
@@ -153,7 +156,7 @@ impl VerletList {
             .map_init(AdjacentCells::default, |cells, i| {
                 let mut n = 0;
                 let adjacent = cells.around(&grid, &positions[i]);
-                search.neighbours(&range, i, adjacent, |_, _| true, |j| j != i, |_| n += 1);
+                search.neighbours(&range, i, adjacent, |_, _| true, |j| j != i, |_, _| n += 1);
                 n
             })
             .sum()
@@ -191,22 +194,27 @@ impl VerletList {
         self.forward_span
     }
 
-    /// In a periodic box whose positions were wrapped into the box when the
-    /// list was built: a particle at least this far inside every face has no
-    /// listed partner across a face until the next rebuild, so its
-    /// separations are plain differences, with no image to take. Partners
-    /// are listed at most one grid cell side apart, and the skin criterion
-    /// lets no particle move half the skin before the list is rebuilt.
+    /// Whether any forward separation of particle `i` crossed a face of a
+    /// periodic box when the list was built, so that its row needs minimum
+    /// images. Positions are wrapped only when the list is rebuilt, so a row
+    /// that crossed no face then is made of plain differences until the next
+    /// rebuild. Past the end, and in open space, false.
     ///
     /// ```
-    /// use tessera_core::Vector;
+    /// use tessera_core::{Boundary, Vector};
     /// use tessera_spatial::VerletList;
-    /// let x: Vec<Vector<2>> = vec![[0.0, 0.0].into(), [1.0, 0.0].into()];
-    /// let list = VerletList::build(&x, 1.5, 0.1, |_, _| Some(1.5));
-    /// assert!(list.image_margin() >= 1.5 + 0.1 + 0.1);
+    /// let b = Boundary::Periodic { origin: Vector::<2>::zeros(), lengths: Vector::<2>::new(10.0, 10.0) };
+    /// let x: Vec<Vector<2>> = vec![[0.5, 5.0].into(), [5.0, 5.0].into(), [9.5, 5.0].into()];
+    /// let list = VerletList::build_in(&x, 1.5, 0.1, &b, |_, _| Some(1.5));
+    /// // 0 and 2 are 1.0 apart across the face at x = 0
+    /// assert_eq!(list.pairs(), 1);
+    /// let row = (0..3).find(|&i| !list.forward(i).is_empty()).unwrap();
+    /// assert!(list.crosses_face(row));
+    /// assert!(!list.crosses_face(1));
     /// ```
-    pub fn image_margin(&self) -> Real {
-        self.image_margin
+    #[inline]
+    pub fn crosses_face(&self, i: usize) -> bool {
+        self.crosses.get(i).copied().unwrap_or(false)
     }
 
     /// Number of particles the list was built for.
@@ -279,6 +287,18 @@ impl FullNeighbours {
     }
 }
 
+/// The rows of one block of `CHUNK` particles, as the parallel build makes them.
+struct BlockRows {
+    /// Per particle, where its neighbours end in `found`.
+    ends: Vec<u32>,
+    /// The block's neighbours back to back.
+    found: Vec<u32>,
+    /// Per particle, whether a forward separation crossed a face.
+    crosses: Vec<bool>,
+    /// The block's largest forward gap, plus one.
+    span: usize,
+}
+
 /// How far round the index cycle particle `i` of `n` owns its pairs: gaps
 /// `1..=reach` are forward. With n even, the pair half way round belongs to
 /// the particle in the first half.
@@ -326,9 +346,10 @@ struct Search<'a, const D: usize> {
 }
 
 impl<const D: usize> Search<'_, D> {
-    /// Calls `found(j)` for every `j` in the `adjacent` cells of particle
+    /// Calls `found(j, imaged)` for every `j` in the `adjacent` cells of particle
     /// `i`'s cell that passes `keep` (tested first: it is the cheaper test)
-    /// and lies within `range(i, j) + skin` of `i`, in the grid's cell order.
+    /// and lies within `range(i, j) + skin` of `i`, in the grid's cell order;
+    /// `imaged` says whether the separation is an image across a face.
     /// A cell is skipped whole when `may_hold(first, last)`, given its first
     /// and last (smallest and largest) member, says none of its members can
     /// pass `keep`.
@@ -340,7 +361,7 @@ impl<const D: usize> Search<'_, D> {
         adjacent: &[(usize, Vector<D>)],
         may_hold: impl Fn(usize, usize) -> bool,
         keep: impl Fn(usize) -> bool,
-        mut found: impl FnMut(u32),
+        mut found: impl FnMut(u32, bool),
     ) where
         F: Fn(usize, usize) -> Option<Real>,
     {
@@ -351,20 +372,48 @@ impl<const D: usize> Search<'_, D> {
                 (Some(&first), Some(&last)) if may_hold(first as usize, last as usize) => {}
                 _ => continue,
             }
-            for &j in members {
-                let j_index = j as usize;
-                if !keep(j_index) {
-                    continue;
-                }
-                let Some(r) = range(i, j_index) else {
-                    continue;
+            // one loop per way of imaging, chosen per cell
+            if self.by_cell {
+                let shifted = shift != Vector::<D>::zeros();
+                self.scan(range, i, &xi, members, &keep, |plain| (plain + shift, shifted), &mut found);
+            } else {
+                let image = |plain: Vector<D>| {
+                    let d = self.grid.separation(plain);
+                    (d, d != plain)
                 };
-                let d = self.positions[j_index] - xi;
-                let d = if self.by_cell { d + shift } else { self.grid.separation(d) };
-                let reach = r + self.skin;
-                if d.norm_squared() < reach * reach {
-                    found(j);
-                }
+                self.scan(range, i, &xi, members, &keep, image, &mut found);
+            }
+        }
+    }
+
+    /// The members of one cell for [`Self::neighbours`]: `image` maps a plain
+    /// difference to the separation and whether it is an image.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn scan<F>(
+        &self,
+        range: &F,
+        i: usize,
+        xi: &Vector<D>,
+        members: &[u32],
+        keep: &impl Fn(usize) -> bool,
+        image: impl Fn(Vector<D>) -> (Vector<D>, bool),
+        found: &mut impl FnMut(u32, bool),
+    ) where
+        F: Fn(usize, usize) -> Option<Real>,
+    {
+        for &j in members {
+            let j_index = j as usize;
+            if !keep(j_index) {
+                continue;
+            }
+            let Some(r) = range(i, j_index) else {
+                continue;
+            };
+            let (d, imaged) = image(self.positions[j_index] - xi);
+            let reach = r + self.skin;
+            if d.norm_squared() < reach * reach {
+                found(j, imaged);
             }
         }
     }
