@@ -23,7 +23,7 @@ use crate::{
     state::KeptResources,
     step_choice::{StepChoice, choose_step},
     structure::{self, Edits, NextParticleId},
-    systems,
+    systems::{self, SyncForRules},
 };
 
 /// How the time step is chosen.
@@ -188,8 +188,8 @@ pub struct SimBuilder<const D: usize, L: PairLaw = PaperLaw> {
     particles: Vec<ParticleSpec<D>>,
     walls: Vec<Wall<D>>,
     deferred: Vec<Deferred>,
-    /// Whether systems besides the engine's were added (pack then looks for
-    /// changed components every step).
+    /// Whether a user's systems were added outside the rules (pack then looks
+    /// for changed components every step, and writeback copies every step).
     user_systems: bool,
     rules: Vec<RuleRecord>,
     pub(crate) cell_sensing: Vec<RuleWhen>,
@@ -300,12 +300,11 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
     }
 
     /// Changes the step schedule when the simulation is built: adds the
-    /// systems of a rule or of cell sensing, which read and may change
-    /// components inside the step (so pack looks for changes and writeback
-    /// copies every step).
+    /// systems of a rule (which run when the [`RuleBook`] says, so that pack
+    /// and the copy into components follow it) or of cell sensing (which
+    /// reads the packed buffers alone).
     pub(crate) fn configure_schedule(&mut self, f: impl FnOnce(&mut Schedule) + 'static) {
         self.deferred.push(Box::new(move |_, schedule| f(schedule)));
-        self.user_systems = true;
     }
 
     /// Open space (the default) or a periodic box. Each box length must be at
@@ -664,7 +663,9 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
             systems::forces::<L, D>.in_set(TesseraSet::Forces),
             systems::integrate::<L, D>.in_set(TesseraSet::Integrate),
             systems::writeback::<D>.in_set(TesseraSet::Writeback),
+            systems::sync_for_rules::<D>.in_set(SyncForRules),
         ));
+        schedule.configure_sets(SyncForRules.before(TesseraSet::Rules));
         if self.time_stages {
             world.insert_resource(crate::StageTimes::default());
             crate::stage_clock::add_markers(&mut schedule);

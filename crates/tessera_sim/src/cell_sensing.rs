@@ -27,6 +27,7 @@ use crate::{
     builder::SimBuilder,
     resources::{Clock, Model, Neighbourhood, Packed, WallSet},
     rules::CurrentPhase,
+    systems::SyncForRules,
 };
 
 /// The measurements of every cell, as of the last step a cell-sensing rule ran.
@@ -88,7 +89,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         self.cell_sensing.push(when.clone());
         if first {
             self.configure_schedule(|schedule| {
-                schedule.configure_sets(MeasureCells.before(TesseraSet::Rules));
+                schedule.configure_sets(MeasureCells.after(SyncForRules).before(TesseraSet::Rules));
                 schedule.add_systems(
                     measure_cells::<L, D>
                         .run_if(|w: Res<CellSensingWhen>, clock: Res<Clock>, phase: Res<CurrentPhase>| {

@@ -68,6 +68,14 @@ impl RuleWhen {
 #[derive(Resource, Clone, Debug, Default, PartialEq)]
 pub struct RuleBook(pub Vec<RuleRecord>);
 
+impl RuleBook {
+    /// Whether any rule runs at `step` in `phase`: only then may a step's
+    /// Rules stage read or change components.
+    pub fn any_runs(&self, step: u64, phase: &str) -> bool {
+        self.0.iter().any(|r| r.when.runs(step, phase))
+    }
+}
+
 /// A rule as recorded for provenance.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RuleRecord {
@@ -119,6 +127,7 @@ pub struct RuleSlot(pub usize);
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::resources::{Clock, Packed};
 
     #[test]
     fn two_rules_asking_for_edits_are_ordered_not_ambiguous() {
@@ -166,6 +175,52 @@ mod tests {
         // the rule saw the particle at rest, then moved by each step
         assert_eq!(seen[0], 0.0);
         assert!(seen[1] > 0.0 && seen[2] > seen[1] && x > seen[2], "{seen:?} then {x}");
+    }
+
+    /// A rule that runs every fourth step sees the state of its step, as
+    /// one that runs every step does, though no step copies the state into
+    /// the components at its end.
+    #[test]
+    fn a_rule_of_every_fourth_step_sees_its_step_and_the_steps_between_copy_nothing() {
+        use bevy_ecs::{
+            resource::Resource,
+            system::{Query, Res, ResMut},
+        };
+        use tessera_core::{Position, Vector, Velocity};
+        #[derive(Resource, Default)]
+        struct Seen(Vec<(u64, f64)>);
+        // at multiples of four, records the position and sets a new velocity
+        fn kick(mut q: Query<(&Position<2>, &mut Velocity<2>)>, clock: Res<Clock>, mut seen: ResMut<Seen>) {
+            if clock.step.is_multiple_of(4) {
+                for (x, mut v) in q.iter_mut() {
+                    seen.0.push((clock.step, x.0.x));
+                    v.0 = Vector::<2>::new(1e-3 * (1 + clock.step) as f64, 0.0);
+                }
+            }
+        }
+        let run = |when: RuleWhen| {
+            let kinds = tessera_core::KindRegistry::paper();
+            let c = kinds.id("C").unwrap();
+            let mut b = SimBuilder::<2>::new().threads(1).time_step(crate::TimeStepPolicy::fixed(1e-6));
+            b.add_particle(crate::ParticleSpec::new(c, Vector::<2>::zeros()));
+            b.insert_resource(Seen::default());
+            b.add_rule("kick", serde_json::Value::Null, when, kick);
+            let mut sim = b.build().unwrap();
+            let mut stale = Vec::new();
+            for _ in 0..10 {
+                sim.step().unwrap();
+                stale.push(sim.resource::<Packed<2>>().unwrap().components_stale);
+            }
+            (sim.resource::<Seen>().unwrap().0.clone(), stale)
+        };
+        let (every_step, _) = run(RuleWhen::default());
+        let (every_fourth, stale_every_fourth) = run(RuleWhen::every(4));
+        assert_eq!(every_step.len(), 3, "steps 0, 4 and 8: {every_step:?}");
+        assert!(every_step[1].1 > 0.0, "the particle moved: {every_step:?}");
+        assert_eq!(every_fourth, every_step, "the same positions, to the bit");
+        // no step ends with a copy: the one copy a rule needs is made just
+        // before it runs
+        assert!(stale_every_fourth.iter().all(|&s| s), "{stale_every_fourth:?}");
     }
 
     #[test]

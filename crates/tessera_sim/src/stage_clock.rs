@@ -2,14 +2,16 @@
 //!
 //! Timing costs a clock read between stages, so it is off unless asked for
 //! ([`crate::SimBuilder::time_stages`]). Marker systems run between the chained
-//! sets (the first before `Rules`, the last after `Observe`); each adds the time
-//! since the previous marker to the stage between them.
+//! sets (the first before `Rules` and what prepares for it, the last after
+//! `Observe`); each adds the time since the previous marker to the stage
+//! between them. The `Rules` stage therefore holds cell sensing and the copy
+//! into components that a rule's step needs, besides the rules themselves.
 
 use std::time::{Duration, Instant};
 
 use bevy_ecs::{resource::Resource, schedule::IntoScheduleConfigs, system::ResMut};
 
-use crate::TesseraSet;
+use crate::{TesseraSet, systems::SyncForRules};
 
 /// Wall time spent in each stage so far, in [`TesseraSet::ALL`] order.
 #[derive(Resource, Clone, Debug, Default)]
@@ -47,7 +49,7 @@ fn mark<const INDEX: usize>(mut times: ResMut<StageTimes>) {
 pub(crate) fn add_markers(schedule: &mut bevy_ecs::schedule::Schedule) {
     use TesseraSet::*;
     schedule.add_systems((
-        mark::<0>.before(Rules),
+        mark::<0>.before(SyncForRules),
         mark::<1>.after(Rules).before(Structure),
         mark::<2>.after(Structure).before(Pack),
         mark::<3>.after(Pack).before(Neighbours),

@@ -8,6 +8,7 @@ use bevy_ecs::{
     change_detection::DetectChangesMut,
     entity::Entity,
     query::{Changed, Or, QueryItem},
+    schedule::SystemSet,
     system::{ParamSet, Query, Res, ResMut},
 };
 use rayon::prelude::*;
@@ -23,7 +24,10 @@ use tessera_mechanics::{
 };
 use tessera_spatial::{CellGrid, VerletList};
 
-use crate::resources::{Clock, Halt, Model, Neighbourhood, Packed, Settings, WallSet};
+use crate::{
+    resources::{Clock, Halt, Model, Neighbourhood, Packed, Settings, WallSet},
+    rules::{CurrentPhase, RuleBook},
+};
 
 /// The pack stage's queries: every particle (for a re-layout), and the
 /// components changed since the last pack.
@@ -62,6 +66,7 @@ pub(crate) fn pack<const D: usize>(
     mut packed: ResMut<Packed<D>>,
     mut queries: PackQueries<D>,
     external: Query<&ExternalForce<D>>,
+    (book, clock, phase): (Res<RuleBook>, Res<Clock>, Res<CurrentPhase>),
     halt: Res<Halt>,
 ) {
     if halt.0.is_some() {
@@ -69,8 +74,10 @@ pub(crate) fn pack<const D: usize>(
     }
     let count = queries.p0().iter().len();
     // a particle without a slot is one spawned since the last pack, which
-    // only systems besides the engine's or `Sim::world_mut` can have done
-    let outside = packed.watch_changes || packed.touched;
+    // only a rule that ran in this step, a user's systems or
+    // `Sim::world_mut` can have done
+    let rules_ran = book.any_runs(clock.step, &phase.0);
+    let outside = packed.watch_changes || packed.touched || rules_ran;
     let relayout = packed.layout_dirty
         || count != packed.len()
         || (outside && queries.p0().iter().any(|(.., slot)| *slot == PackSlot::UNASSIGNED));
@@ -95,7 +102,7 @@ pub(crate) fn pack<const D: usize>(
             slot.0 = n as u32;
         }
         packed.layout_dirty = true;
-    } else if packed.watch_changes || std::mem::take(&mut packed.touched) {
+    } else if packed.watch_changes || std::mem::take(&mut packed.touched) || rules_ran {
         // only what changed since the last pack: writeback bypasses change
         // detection, so these are the changes of rules, edits and users (a
         // scene with neither has nothing to look for: the scans of change
@@ -458,15 +465,37 @@ pub(crate) type WritebackData<const D: usize> = (
     Option<&'static mut ContactForce>,
 );
 
-/// Copies the advanced state back into the components when something in the
-/// step may read them (rules, a user's systems). Otherwise the copy waits
-/// until `Sim` hands out component data ([`Packed::components_stale`]): a
-/// scene that asked for nothing between steps pays for no copy.
+/// Copies the advanced state back into the components when a user's systems
+/// may read them in any step. Otherwise the copy waits until a rule is about
+/// to run ([`sync_for_rules`]) or `Sim` hands out component data
+/// ([`Packed::components_stale`]): a scene that asked for nothing between
+/// steps pays for no copy, and one whose rules run every tenth step, or in
+/// one phase, copies only then.
 pub(crate) fn writeback<const D: usize>(mut packed: ResMut<Packed<D>>, mut particles: Query<WritebackData<D>>) {
     if packed.watch_changes {
         copy_to_components(&packed, particles.iter_mut());
     } else {
         packed.bypass_change_detection().components_stale = true;
+    }
+}
+
+/// The system set of [`sync_for_rules`], before every rule (and before cell
+/// sensing, which reads the buffers the copy reads).
+#[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) struct SyncForRules;
+
+/// Brings the components up to date before the rules of a step in which
+/// any runs, so that they read the current state.
+pub(crate) fn sync_for_rules<const D: usize>(
+    mut packed: ResMut<Packed<D>>,
+    book: Res<RuleBook>,
+    clock: Res<Clock>,
+    phase: Res<CurrentPhase>,
+    mut particles: Query<WritebackData<D>>,
+) {
+    if packed.components_stale && book.any_runs(clock.step, &phase.0) {
+        copy_to_components(&packed, particles.iter_mut());
+        packed.bypass_change_detection().components_stale = false;
     }
 }
 
