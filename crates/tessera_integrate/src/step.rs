@@ -222,11 +222,13 @@ impl<const D: usize> StepInputs<'_, D> {
             .enumerate()
             .map(|(chunk, (((nx, nv), f), fd))| {
                 let start = chunk * PARALLEL_CHUNK;
-                let (x, v) = (&position[start..start + nx.len()], &velocity[start..start + nx.len()]);
+                let chunk = start..start + nx.len();
+                let (x, v) = (&position[chunk.clone()], &velocity[chunk.clone()]);
+                let (kind, radius) = (&self.kind[chunk.clone()], &self.radius[chunk]);
                 let mut first = None;
                 for k in 0..x.len() {
                     let i = start + k;
-                    let m = &self.motion[self.kind[i] as usize];
+                    let m = &self.motion[kind[k] as usize];
                     let pair = forces.pair_force(i) + self.external.get(i).copied().unwrap_or_else(Vector::zeros);
                     let mean = forces.neighbour_mean_velocity(i);
                     if !m.mobile {
@@ -243,7 +245,7 @@ impl<const D: usize> StepInputs<'_, D> {
                     nx[k] = x[k] + vk * self.dt;
                     // one comparison in the common case: a non-finite force or
                     // velocity makes the step non-finite, which fails it too
-                    let limit = self.guard.max_step_fraction * self.radius[i];
+                    let limit = self.guard.max_step_fraction * radius[k];
                     let step2 = (nx[k] - x[k]).norm_squared();
                     if !(step2 <= limit * limit) && first.is_none() {
                         first = Some(violation(i, step2, &[nx[k], nv[k], f[k]], limit));
