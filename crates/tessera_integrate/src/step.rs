@@ -149,12 +149,15 @@ fn drag_at<const D: usize>(mean: Option<Vector<D>>, m: &KindMotion, v: &Vector<D
     relative_drag(mean, m, v) - v * m.medium_drag
 }
 
+/// The relative drag of eq 11 alone, towards the neighbours' mean velocity
+/// (none without neighbours).
 #[inline]
 fn relative_drag<const D: usize>(mean: Option<Vector<D>>, m: &KindMotion, v: &Vector<D>) -> Vector<D> {
     mean.map_or_else(Vector::zeros, |mean| (mean - v) * m.drag)
 }
 
-/// [`Integrator::PaperVerlet`]: one whole kick with the force at the start.
+/// [`Integrator::PaperVerlet`]: eq 10 in its velocity form, one whole kick
+/// with the force at the start.
 struct FullKick;
 
 impl Scheme for FullKick {
