@@ -6,7 +6,7 @@
 use std::time::Instant;
 
 use tessera_bench::workload::{self, Workload};
-use tessera_core::{Boundary, Real, Vector};
+use tessera_core::{Boundary, Position, Radius, Real, Vector};
 use tessera_mechanics::PairLaw;
 use tessera_sim::Sim;
 use tessera_spatial::VerletList;
@@ -104,6 +104,8 @@ pub fn bench(options: &BenchOptions) -> Result<BenchReport, CliError> {
         .time_stages(true)
         .build()
         .map_err(|e| CliError::BadInput(format!("the workload does not build: {e}")))?;
+    // the simulation holds its own copy now: the peak memory is the run's
+    drop(lattice);
     let start = in_cutoff(&mut sim, w, &boundary);
     let rebuilds = sim.neighbour_rebuilds();
     if let Some(mut times) = sim.stage_times_mut() {
@@ -132,9 +134,13 @@ pub fn bench(options: &BenchOptions) -> Result<BenchReport, CliError> {
 
 /// Directed pairs within the workload's cutoff (`R_i + R_j` plus its range).
 fn in_cutoff<L: PairLaw>(sim: &mut Sim<2, L>, w: Workload, boundary: &Boundary<2>) -> usize {
-    let particles = sim.particles();
-    let x: Vec<Vector<2>> = particles.iter().map(|p| p.position).collect();
-    let r: Vec<Real> = particles.iter().map(|p| p.radius).collect();
+    // read from the components (any order serves a count), without a
+    // snapshot of every particle beside them
+    let world = sim.world();
+    let (x, r): (Vec<Vector<2>>, Vec<Real>) = match world.try_query::<(&Position<2>, &Radius)>() {
+        Some(mut query) => query.iter(world).map(|(x, r)| (x.0, r.0)).unzip(),
+        None => return 0,
+    };
     let largest = 2.0 * workload::class_radius(workload::CLASSES - 1) + w.range();
     VerletList::count_in(&x, largest, 0.0, boundary, |i, j| Some(r[i] + r[j] + w.range()))
 }
