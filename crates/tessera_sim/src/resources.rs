@@ -146,10 +146,14 @@ pub struct Packed<const D: usize> {
     pub drag_force: Vec<Vector<D>>,
     /// The layout changed (spawn, despawn, kind change): rebuild and re-sort.
     pub layout_dirty: bool,
-    /// Whether systems besides the engine's run in the step (rules, a user's
-    /// systems): then any step may change components, and pack looks for
-    /// changes every step.
+    /// Whether a user's systems run in the step: then any step may read or
+    /// change components, so writeback copies and pack looks for changes
+    /// every step. (Rules do so only in the steps they run in:
+    /// [`Self::rules_run`].)
     pub watch_changes: bool,
+    /// Whether a rule runs in the current step, as decided before its Rules
+    /// stage (then pack looks for the changes rules made).
+    pub rules_run: bool,
     /// Components may have been changed from outside the step (through
     /// `Sim::world_mut`) since the last pack.
     pub touched: bool,

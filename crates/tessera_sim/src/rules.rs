@@ -223,6 +223,31 @@ mod tests {
         assert!(stale_every_fourth.iter().all(|&s| s), "{stale_every_fourth:?}");
     }
 
+    /// A rule that ends its own phase still has its changes packed: whether
+    /// rules ran is decided before they run, not from the phase after them.
+    #[test]
+    fn a_rule_that_changes_the_phase_still_has_its_changes_packed() {
+        use bevy_ecs::system::{Query, ResMut};
+        use tessera_core::{Vector, Velocity};
+        fn push_and_leave(mut q: Query<&mut Velocity<2>>, mut phase: ResMut<CurrentPhase>) {
+            for mut v in q.iter_mut() {
+                v.0 = Vector::<2>::new(1e-3, 0.0);
+            }
+            phase.0 = "after".into();
+        }
+        let kinds = tessera_core::KindRegistry::paper();
+        let c = kinds.id("C").unwrap();
+        let mut b = SimBuilder::<2>::new().threads(1).time_step(crate::TimeStepPolicy::fixed(1e-6));
+        b.add_particle(crate::ParticleSpec::new(c, Vector::<2>::zeros()));
+        let when = RuleWhen { phases: vec!["push".into()], ..RuleWhen::default() };
+        b.add_rule("push", serde_json::Value::Null, when, push_and_leave);
+        let mut sim = b.build().unwrap();
+        sim.set_phase("push");
+        sim.step().unwrap();
+        // the push moved the particle by v dt in the step the rule ran
+        assert!((sim.positions()[0].x - 1e-9).abs() < 1e-20, "{}", sim.positions()[0].x);
+    }
+
     #[test]
     fn ambiguous_user_systems_are_a_build_error_not_a_panic() {
         use crate::{BuildError, Edits};

@@ -66,7 +66,6 @@ pub(crate) fn pack<const D: usize>(
     mut packed: ResMut<Packed<D>>,
     mut queries: PackQueries<D>,
     external: Query<&ExternalForce<D>>,
-    (book, clock, phase): (Res<RuleBook>, Res<Clock>, Res<CurrentPhase>),
     halt: Res<Halt>,
 ) {
     if halt.0.is_some() {
@@ -76,7 +75,9 @@ pub(crate) fn pack<const D: usize>(
     // a particle without a slot is one spawned since the last pack, which
     // only a rule that ran in this step, a user's systems or
     // `Sim::world_mut` can have done
-    let rules_ran = book.any_runs(clock.step, &phase.0);
+    // decided before the rules ran: a rule that changes the phase still has
+    // its changes packed
+    let rules_ran = packed.rules_run;
     let outside = packed.watch_changes || packed.touched || rules_ran;
     let relayout = packed.layout_dirty
         || count != packed.len()
@@ -484,8 +485,9 @@ pub(crate) fn writeback<const D: usize>(mut packed: ResMut<Packed<D>>, mut parti
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(crate) struct SyncForRules;
 
-/// Brings the components up to date before the rules of a step in which
-/// any runs, so that they read the current state.
+/// Decides whether any rule runs in this step ([`Packed::rules_run`]) and,
+/// if one does, brings the components up to date before the rules, so that
+/// they read the current state.
 pub(crate) fn sync_for_rules<const D: usize>(
     mut packed: ResMut<Packed<D>>,
     book: Res<RuleBook>,
@@ -493,9 +495,12 @@ pub(crate) fn sync_for_rules<const D: usize>(
     phase: Res<CurrentPhase>,
     mut particles: Query<WritebackData<D>>,
 ) {
-    if packed.components_stale && book.any_runs(clock.step, &phase.0) {
-        copy_to_components(&packed, particles.iter_mut());
-        packed.bypass_change_detection().components_stale = false;
+    let rules_run = book.any_runs(clock.step, &phase.0);
+    let packed = packed.bypass_change_detection();
+    packed.rules_run = rules_run;
+    if rules_run && packed.components_stale {
+        copy_to_components(packed, particles.iter_mut());
+        packed.components_stale = false;
     }
 }
 
