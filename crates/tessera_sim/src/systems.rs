@@ -73,12 +73,10 @@ pub(crate) fn pack<const D: usize>(
     }
     let count = queries.p0().iter().len();
     // a particle without a slot is one spawned since the last pack, which
-    // only a rule that ran in this step, a user's systems or
-    // `Sim::world_mut` can have done
-    // decided before the rules ran: a rule that changes the phase still has
-    // its changes packed
-    let rules_ran = packed.rules_run;
-    let outside = packed.watch_changes || packed.touched || rules_ran;
+    // only a rule that ran in this step (`rules_run`, decided before the
+    // rules ran, so a rule that changes the phase still counts), a user's
+    // systems or `Sim::world_mut` can have done
+    let outside = packed.watch_changes || packed.touched || packed.rules_run;
     let relayout = packed.layout_dirty
         || count != packed.len()
         || (outside && queries.p0().iter().any(|(.., slot)| *slot == PackSlot::UNASSIGNED));
@@ -103,7 +101,7 @@ pub(crate) fn pack<const D: usize>(
             slot.0 = n as u32;
         }
         packed.layout_dirty = true;
-    } else if packed.watch_changes || std::mem::take(&mut packed.touched) || rules_ran {
+    } else if packed.watch_changes || std::mem::take(&mut packed.touched) || packed.rules_run {
         // only what changed since the last pack: writeback bypasses change
         // detection, so these are the changes of rules, edits and users (a
         // scene with neither has nothing to look for: the scans of change
