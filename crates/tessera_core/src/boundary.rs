@@ -12,7 +12,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::Vector;
+use crate::{Real, Vector};
 
 /// Open space or a box periodic along every axis.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -54,7 +54,7 @@ impl<const D: usize> Boundary<D> {
         match self {
             Self::Open => x,
             Self::Periodic { origin, lengths } => {
-                Vector::<D>::from_fn(|d, _| origin[d] + (x[d] - origin[d]).rem_euclid(lengths[d]))
+                Vector::<D>::from_fn(|d, _| origin[d] + offset_in_box(x[d] - origin[d], lengths[d]))
             }
         }
     }
@@ -62,6 +62,24 @@ impl<const D: usize> Boundary<D> {
     /// Whether the box repeats.
     pub fn is_periodic(&self) -> bool {
         matches!(self, Self::Periodic { .. })
+    }
+}
+
+/// `offset.rem_euclid(length)`, the same bits, without the library's `fmod`
+/// for an offset within one box length of the box (as every offset is at a
+/// rebuild, a particle having moved less than the skin since the last one):
+/// there the subtraction or addition of `length` is what `fmod` computes
+/// (exactly, in `[length, 2 length)`, by Sterbenz's lemma).
+#[inline]
+fn offset_in_box(offset: Real, length: Real) -> Real {
+    if (0.0..length).contains(&offset) {
+        offset
+    } else if (length..2.0 * length).contains(&offset) {
+        offset - length
+    } else if offset > -length && offset < 0.0 {
+        offset + length
+    } else {
+        offset.rem_euclid(length)
     }
 }
 
@@ -112,5 +130,18 @@ mod tests {
         assert_eq!(x, Vector::<3>::new(-1.5 + 4.0, 0.5, 0.75));
         let d = b.separation(Vector::<3>::new(3.0, 1.5, 0.4));
         assert_eq!(d, Vector::<3>::new(-1.0, -0.5, 0.4));
+    }
+
+    /// The wrap without `fmod` gives `rem_euclid`'s bits, at the edges of each
+    /// of its cases and across offsets from -3 to 3 box lengths.
+    #[test]
+    fn offsets_are_wrapped_to_the_bits_of_rem_euclid() {
+        let length = 0.7;
+        let edges = [0.0, -0.0, length, 2.0 * length, -length, 1e-300, -1e-300];
+        let nudged = edges.iter().flat_map(|&e: &Real| [e, e.next_up(), e.next_down()]);
+        let sweep = (-3000..=3000).map(|k| k as Real * length / 997.0);
+        for offset in nudged.chain(sweep) {
+            assert_eq!(offset_in_box(offset, length).to_bits(), offset.rem_euclid(length).to_bits(), "{offset:e}");
+        }
     }
 }
