@@ -73,11 +73,15 @@ fn report<const D: usize>(scene: &Scene) -> Result<String, CliError> {
         total = total.saturating_add(*n);
         simulated += *n as f64 * phase_dt;
         let shown = if *n == u64::MAX { "unbounded".to_string() } else { n.to_string() };
-        let masses = if p.mass_scale == 1.0 {
-            String::new()
-        } else {
-            format!(" (masses x{}, dt {phase_dt:.4e} s)", p.mass_scale)
-        };
+        let scene_safety = scene.numerics.time_step.dt.is_none().then_some(scene.numerics.time_step.safety);
+        let mut own = Vec::new();
+        if p.mass_scale != 1.0 {
+            own.push(format!("masses x{}", p.mass_scale));
+        }
+        if let Some(safety) = p.safety.filter(|&s| Some(s) != scene_safety) {
+            own.push(format!("safety {safety}"));
+        }
+        let masses = if own.is_empty() { String::new() } else { format!(" ({}, dt {phase_dt:.4e} s)", own.join(", ")) };
         let _ = writeln!(out, "  phase `{}`: about {shown} steps{masses}", p.name);
     }
     let _ = writeln!(out, "expected steps: about {total} ({simulated:.4e} s simulated)");

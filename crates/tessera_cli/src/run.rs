@@ -430,18 +430,24 @@ fn write_picture<const D: usize>(sim: &mut Sim<D, PaperLaw>, plan: &Plan<D>, pat
 }
 
 /// Each phase's time step: the step chosen at set-up, or the one chosen
-/// for the phase's mass scale (`protocol[i].mass_scale`).
+/// for the phase's mass scale (`protocol[i].mass_scale`) and safety factor
+/// (`protocol[i].safety`; the step is that factor times the critical step).
 pub fn phase_time_steps<const D: usize>(sim: &mut Sim<D, PaperLaw>, plan: &Plan<D>) -> Result<Vec<Real>, CliError> {
-    let here = sim.mass_scale();
+    let (here, safety_here) = (sim.mass_scale(), sim.time_step_safety());
     plan.phases
         .iter()
         .enumerate()
         .map(|(i, p)| {
-            if p.mass_scale == here {
-                return Ok(sim.dt());
-            }
-            sim.time_step_at_mass_scale(p.mass_scale)
-                .map_err(|e| CliError::BadInput(format!("protocol[{i}].mass_scale: {e}")))
+            let at_masses = if p.mass_scale == here {
+                sim.dt()
+            } else {
+                sim.time_step_at_mass_scale(p.mass_scale)
+                    .map_err(|e| CliError::BadInput(format!("protocol[{i}].mass_scale: {e}")))?
+            };
+            Ok(match (p.safety, safety_here) {
+                (Some(phase), Some(now)) if phase != now => at_masses / now * phase,
+                _ => at_masses,
+            })
         })
         .collect()
 }
@@ -624,6 +630,12 @@ fn drive<const D: usize>(
             }
             phase_start_step = sim.clock().step;
             phase_start_time = sim.clock().time;
+            if let Some(safety) = phase.safety
+                && Some(safety) != sim.time_step_safety()
+            {
+                sim.set_time_step_safety(safety)
+                    .map_err(|e| CliError::BadInput(format!("protocol[{phase_index}].safety: {e}")))?;
+            }
             if phase.mass_scale != sim.mass_scale() {
                 sim.set_mass_scale(phase.mass_scale)
                     .map_err(|e| CliError::BadInput(format!("protocol[{phase_index}].mass_scale: {e}")))?;
@@ -712,6 +724,7 @@ fn drive<const D: usize>(
             "end_time_s": clock.time,
             "stopped_by": stopped_by,
             "mass_scale": sim.mass_scale(),
+            "safety": sim.time_step_safety(),
             "dt_s": sim.dt(),
             "metrics": at_end,
         }));

@@ -67,6 +67,8 @@ const CASES: &[(&str, &[&str], &str)] = &[
     ("empty protocol", &["protocol=[]"], "protocol"),
     ("phase without a stop", &["protocol[0].stop={}"], "protocol[0].stop"),
     ("negative phase mass scale", &["protocol[1].mass_scale=-1"], "protocol[1].mass_scale"),
+    ("phase safety above one", &["protocol[1].safety=1.5"], "protocol[1].safety"),
+    ("phase safety with a fixed dt", &["numerics.time_step.dt=1e-6", "protocol[1].safety=0.5"], "protocol[1].safety"),
     (
         "a fixed dt above a lighter phase's critical step",
         &["numerics.time_step.dt=1e-5", "protocol[1].mass_scale=0.01"],

@@ -147,6 +147,20 @@ fn a_run_interrupted_in_a_heavier_phase_resumes_as_the_uninterrupted_run() {
     assert!(heavy > 20f64.sqrt() * 0.999 * plain && heavy < 20.0 * 1.001 * plain, "{heavy} against {plain}");
 }
 
+/// The first phase takes a fifth of the scene's safety factor and is
+/// interrupted in its middle: the resumed run keeps the phase's step, and
+/// the second phase returns to the scene's. The step is the factor times the
+/// critical step, so the two steps are in the ratio of the factors.
+#[test]
+fn a_run_interrupted_in_a_phase_of_its_own_safety_resumes_as_the_uninterrupted_run() {
+    let summary = resumes_as_the_uninterrupted_run(&["protocol[0].safety=0.1"]);
+    let phases = summary["phases"].as_array().unwrap();
+    assert_eq!((phases[0]["safety"].as_f64(), phases[1]["safety"].as_f64()), (Some(0.1), Some(0.5)));
+    let (short, plain) = (phases[0]["dt_s"].as_f64().unwrap(), phases[1]["dt_s"].as_f64().unwrap());
+    // one multiplication and one division apart from a fifth
+    assert!((short / plain - 0.2).abs() <= 4.0 * f64::EPSILON, "{short} against {plain}");
+}
+
 /// Runs the small scene with `sets` whole, and again interrupted at its
 /// first checkpoint and resumed; asserts the two agree, and returns the
 /// whole run's summary.

@@ -10,7 +10,7 @@ use tessera_sim::{BuildError, ParticleSpec, RuleWhen, SimBuilder, TimeStep, Time
 
 use crate::{
     AttractionUnitsName, Builder, ColourBy, Every, IntegratorName, InteractionBase, KindBase, KindEntry, LengthUnit,
-    Outputs, RelationName, RuleRegistry, Scene, SceneError, material,
+    Outputs, RelationName, RuleRegistry, Scene, SceneError, TimeStepEntry, material,
 };
 
 /// Random-stream purpose of the lattice jitter (keyed by builder index).
@@ -137,6 +137,9 @@ pub struct PreparedPhase<const D: usize> {
     /// The factor on the masses as built during the phase
     /// (`protocol[i].mass_scale`, default 1).
     pub mass_scale: Real,
+    /// The time step's safety factor during the phase (`protocol[i].safety`,
+    /// default `numerics.time_step.safety`); `None` for a fixed step.
+    pub safety: Option<Real>,
 }
 
 /// How often an output is written, resolved.
@@ -715,9 +718,22 @@ fn phases<const D: usize>(scene: &Scene, walls: &[String]) -> Result<Vec<Prepare
             stop: PhaseStop { time, steps: stop.steps, compression },
             wall_velocities,
             mass_scale,
+            safety: phase_safety(&format!("{path}.safety"), phase.safety, &scene.numerics.time_step)?,
         });
     }
     Ok(out)
+}
+
+/// A phase's safety factor: its own, or the scene's; none for a fixed step,
+/// which a phase cannot give one.
+fn phase_safety(path: &str, own: Option<f64>, scene: &TimeStepEntry) -> Result<Option<Real>, SceneError> {
+    match (own, scene.dt) {
+        (Some(s), Some(_)) => Err(err(path, s, "needs an automatic step: remove numerics.time_step.dt")),
+        (Some(s), None) if !(s > 0.0 && s <= 1.0) => Err(err(path, s, "must lie in (0, 1]")),
+        (Some(s), None) => Ok(Some(s)),
+        (None, Some(_)) => Ok(None),
+        (None, None) => Ok(Some(scene.safety)),
+    }
 }
 
 /// `numerics.resolution`: particles per volume as a multiple of the scene's own.

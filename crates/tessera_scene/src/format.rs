@@ -700,6 +700,13 @@ pub struct Phase {
     /// relaxations, such as spreading (`docs/accuracy.md`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass_scale: Option<f64>,
+    /// The time step's safety factor during this phase, in (0, 1] (default
+    /// `numerics.time_step.safety`); the step is chosen again as the phase
+    /// starts. For a convergence study of one phase in the step, with the
+    /// phases before it unchanged. Needs an automatic step (no
+    /// `numerics.time_step.dt`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub safety: Option<f64>,
 }
 
 /// Stop conditions of a phase; at least one is required, the first reached ends it.

@@ -12,12 +12,12 @@
 
 use bevy_ecs::change_detection::DetectChangesMut;
 use tessera_core::{KindRegistry, PackSlot, ParameterError, Real, Velocity};
-use tessera_mechanics::{CriticalStep, PairLaw};
+use tessera_mechanics::PairLaw;
 
 use crate::{
     BuildError, Sim,
     resources::{Model, Packed, Settings, motion_tables},
-    step_choice::{StepChoice, choose_step},
+    step_choice::{StepChoice, choose_step_or_keep},
 };
 
 impl<L: PairLaw> Model<L> {
@@ -115,13 +115,8 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         self.cover_present_radii();
         let world = self.world_mut();
         world.resource_mut::<Model<L>>().scale_masses(scale)?;
-        match choose_step::<L, D>(world) {
+        match choose_step_or_keep::<L, D>(world) {
             Ok(choice) => Ok(choice),
-            // an adaptive step with nothing in range keeps its step, as at a rebuild
-            Err(BuildError::Unconstrained) => {
-                let dt = world.resource::<Settings>().dt;
-                Ok(StepChoice { critical: CriticalStep::unconstrained(), dt })
-            }
             Err(e) => {
                 world.resource_mut::<Model<L>>().scale_masses(old)?;
                 Err(e)

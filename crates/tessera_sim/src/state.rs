@@ -15,6 +15,7 @@ use tessera_core::{CellId, KindId, PackSlot, Particle, ParticleId, Real, Vector}
 use tessera_mechanics::{PairLaw, Wall};
 
 use crate::{
+    TimeStep,
     builder::ParticleSpec,
     resources::{Clock, Model, Neighbourhood, Packed, Settings, WallSet},
     sim::Sim,
@@ -56,6 +57,11 @@ pub struct SimState<const D: usize> {
     /// The factor on the kinds' masses as built ([`Sim::set_mass_scale`]).
     #[serde(default = "unit_mass_scale")]
     pub mass_scale: Real,
+    /// The safety factor of an automatic or adaptive step
+    /// ([`Sim::set_time_step_safety`]); `None` for a fixed step, or a state
+    /// saved before the factor could change during a run (the scene's then).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub safety: Option<Real>,
     /// Whether the next step is the run's first (velocity Verlet's half kick).
     pub first_step: bool,
     /// Neighbour-list rebuilds so far.
@@ -184,6 +190,7 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
             time: clock.time,
             dt: world.resource::<Settings>().dt,
             mass_scale: world.resource::<Model<L>>().mass_scale,
+            safety: self.time_step_safety(),
             first_step: packed.first_step,
             rebuilds: hood.rebuilds,
             next_id: world.resource::<NextParticleId>().0,
@@ -259,7 +266,13 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         world.insert_resource(packed);
         world.insert_resource(Clock { step: state.step, time: state.time });
         world.insert_resource(NextParticleId(state.next_id));
-        world.resource_mut::<Settings>().dt = state.dt;
+        let mut settings = world.resource_mut::<Settings>();
+        settings.dt = state.dt;
+        if let (TimeStep::Auto { safety } | TimeStep::Adaptive { safety }, Some(saved)) =
+            (&mut settings.time_step, state.safety)
+        {
+            *safety = saved;
+        }
         let mut walls = world.resource_mut::<WallSet<D>>();
         walls.walls = state.walls.clone();
         walls.reactions.clear();

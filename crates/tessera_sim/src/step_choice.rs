@@ -1,9 +1,9 @@
 //! Choosing the time step from the critical-step estimates: once at set-up,
-//! and again whenever the masses change during a run
-//! ([`crate::Sim::set_mass_scale`]).
+//! and again whenever the masses or the safety factor change during a run
+//! ([`crate::Sim::set_mass_scale`], [`crate::Sim::set_time_step_safety`]).
 
 use bevy_ecs::world::World;
-use tessera_core::Real;
+use tessera_core::{ParameterError, Real};
 use tessera_mechanics::{
     CriticalStep, PairLaw,
     timestep::{SceneExtent, pair_type_critical_step},
@@ -68,4 +68,121 @@ pub(crate) fn choose_step<L: PairLaw, const D: usize>(world: &World) -> Result<S
         }
     };
     Ok(StepChoice { critical, dt })
+}
+
+/// [`choose_step`] during a run: an adaptive step with nothing in range
+/// keeps the step it has, as at a rebuild.
+pub(crate) fn choose_step_or_keep<L: PairLaw, const D: usize>(world: &World) -> Result<StepChoice, BuildError> {
+    match choose_step::<L, D>(world) {
+        Err(BuildError::Unconstrained) => {
+            Ok(StepChoice { critical: CriticalStep::unconstrained(), dt: world.resource::<Settings>().dt })
+        }
+        other => other,
+    }
+}
+
+impl<const D: usize, L: PairLaw> Sim<D, L> {
+    /// The safety factor of an automatic or adaptive step (`dt = safety x`
+    /// the critical step); `None` for a fixed step.
+    pub fn time_step_safety(&self) -> Option<Real> {
+        match self.resources().resource::<Settings>().time_step {
+            TimeStep::Auto { safety } | TimeStep::Adaptive { safety } => Some(safety),
+            TimeStep::Fixed { .. } => None,
+        }
+    }
+
+    /// Sets the safety factor of an automatic or adaptive step, from the next
+    /// step on, and chooses the step again for the scene as it stands (as
+    /// [`Self::set_mass_scale`] does for a change of mass). A phase of a run
+    /// may so take a shorter step than the others: a convergence study of one
+    /// phase in the step, with the phases before it unchanged.
+    ///
+    /// A fixed step has no safety factor, and a factor outside (0, 1] is
+    /// refused; either error names it, and leaves the simulation as it was.
+    ///
+    /// ```
+    /// use tessera_core::{KindRegistry, Vector};
+    /// use tessera_sim::{ParticleSpec, SimBuilder, TimeStepPolicy};
+    /// let kinds = KindRegistry::paper();
+    /// let c = kinds.id("C").unwrap();
+    /// let mut b = SimBuilder::<2>::new().kinds(kinds).threads(1).time_step(TimeStepPolicy::auto(0.5));
+    /// b.add_particle(ParticleSpec::new(c, Vector::<2>::zeros()));
+    /// b.add_particle(ParticleSpec::new(c, Vector::<2>::new(0.45e-6, 0.0)));
+    /// let mut sim = b.build().unwrap();
+    /// let dt = sim.dt();
+    /// sim.set_time_step_safety(0.25).unwrap();
+    /// assert_eq!((sim.dt(), sim.time_step_safety()), (0.5 * dt, Some(0.25)));
+    /// assert!(sim.set_time_step_safety(1.5).is_err());
+    /// ```
+    pub fn set_time_step_safety(&mut self, safety: Real) -> Result<(), BuildError> {
+        if !(safety > 0.0 && safety <= 1.0) {
+            return Err(ParameterError::new("safety", safety, "must lie in (0, 1]").into());
+        }
+        let world = self.world_mut();
+        let old = world.resource::<Settings>().time_step;
+        let new = match old {
+            TimeStep::Auto { .. } => TimeStep::Auto { safety },
+            TimeStep::Adaptive { .. } => TimeStep::Adaptive { safety },
+            TimeStep::Fixed { .. } => {
+                return Err(ParameterError::new("safety", safety, "needs an automatic step (no time_step.dt)").into());
+            }
+        };
+        world.resource_mut::<Settings>().time_step = new;
+        let choice = choose_step_or_keep::<L, D>(world).inspect_err(|_| {
+            world.resource_mut::<Settings>().time_step = old;
+        })?;
+        world.resource_mut::<Settings>().dt = choice.dt;
+        self.set_critical(choice.critical);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use tessera_core::{KindRegistry, Vector};
+    use tessera_mechanics::PaperLaw;
+
+    use crate::{ParticleSpec, Sim, SimBuilder, TimeStep, TimeStepPolicy};
+
+    /// Two overlapping C particles, one moving.
+    fn pair(policy: TimeStepPolicy) -> Sim<2, PaperLaw> {
+        let kinds = KindRegistry::paper();
+        let c = kinds.id("C").unwrap();
+        let mut b = SimBuilder::<2>::new().kinds(kinds).threads(1).time_step(policy);
+        b.add_particle(ParticleSpec::new(c, Vector::<2>::zeros()).with_velocity(Vector::<2>::new(1e-6, 0.0)));
+        b.add_particle(ParticleSpec::new(c, Vector::<2>::new(0.45e-6, 0.0)));
+        b.build().unwrap()
+    }
+
+    /// A run whose safety changes takes the step a run built with that safety
+    /// takes, to the bit, for the automatic and the adaptive step.
+    #[test]
+    fn a_safety_change_chooses_the_step_of_a_scene_built_with_it() {
+        let auto = |safety| TimeStep::Auto { safety };
+        let adaptive = |safety| TimeStep::Adaptive { safety };
+        for step in [auto, adaptive] {
+            let policy = |safety| TimeStepPolicy { step: step(safety), ..TimeStepPolicy::auto(safety) };
+            let mut changed = pair(policy(0.9));
+            changed.set_time_step_safety(0.3).unwrap();
+            let built = pair(policy(0.3));
+            assert_eq!((changed.dt(), changed.critical_step()), (built.dt(), built.critical_step()), "{:?}", step(0.3));
+            assert_eq!(changed.time_step_safety(), Some(0.3));
+        }
+    }
+
+    /// A fixed step, or a factor outside (0, 1], is refused with the field
+    /// named, and the step stays as it was.
+    #[test]
+    fn a_safety_for_a_fixed_step_or_out_of_range_is_refused() {
+        let probe = pair(TimeStepPolicy::auto(1.0));
+        let mut fixed = pair(TimeStepPolicy::fixed(0.5 * probe.dt()));
+        let err = fixed.set_time_step_safety(0.5).unwrap_err();
+        assert!(err.to_string().contains("safety") && err.to_string().contains("automatic step"), "{err}");
+        assert_eq!((fixed.dt(), fixed.time_step_safety()), (0.5 * probe.dt(), None));
+        let mut auto = pair(TimeStepPolicy::auto(0.5));
+        for bad in [0.0, -0.1, 1.01, f64::NAN] {
+            assert!(auto.set_time_step_safety(bad).unwrap_err().to_string().contains("safety"), "{bad}");
+        }
+        assert_eq!((auto.dt(), auto.time_step_safety()), (0.5 * probe.dt(), Some(0.5)));
+    }
 }
