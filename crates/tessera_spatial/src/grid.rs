@@ -29,6 +29,8 @@ pub struct CellGrid<const D: usize> {
     /// `cell_start[c]..cell_start[c+1]` indexes `members` for cell `c`.
     cell_start: Vec<u32>,
     members: Vec<u32>,
+    /// Per particle, the linear index of its cell.
+    cell_of_particle: Vec<u32>,
     /// The linear offsets of the 3^D cells of a block around a cell inside
     /// the grid on every axis, in the order of the general walk.
     interior_block: Vec<isize>,
@@ -90,13 +92,14 @@ impl<const D: usize> CellGrid<D> {
             periodic,
             cell_start: Vec::new(),
             members: Vec::new(),
+            cell_of_particle: Vec::new(),
             interior_block: interior_block(&dims),
         };
         let n_cells = dims.iter().product::<usize>();
-        let cells: Vec<usize> = positions.par_iter().map(|x| grid.linear(grid.cell_of(x))).collect();
+        let cells: Vec<u32> = positions.par_iter().map(|x| grid.linear(grid.cell_of(x)) as u32).collect();
         let mut start = vec![0u32; n_cells + 1];
         for &c in &cells {
-            start[c + 1] += 1;
+            start[c as usize + 1] += 1;
         }
         for c in 0..n_cells {
             start[c + 1] += start[c];
@@ -104,11 +107,12 @@ impl<const D: usize> CellGrid<D> {
         let mut fill = start.clone();
         let mut members = vec![0u32; positions.len()];
         for (i, &c) in cells.iter().enumerate() {
-            members[fill[c] as usize] = i as u32;
-            fill[c] += 1;
+            members[fill[c as usize] as usize] = i as u32;
+            fill[c as usize] += 1;
         }
         grid.cell_start = start;
         grid.members = members;
+        grid.cell_of_particle = cells;
         grid
     }
 
@@ -142,6 +146,36 @@ impl<const D: usize> CellGrid<D> {
             None => d,
             Some(l) => tessera_core::boundary::minimum_image(d, l),
         }
+    }
+
+    /// The linear index of the cell particle `i` (of the positions the grid
+    /// was built on, or their permutation by [`Self::reorder_spatially`]) is
+    /// binned in: what `linear(cell_of(x_i))` gives, looked up.
+    ///
+    /// ```
+    /// use tessera_core::Vector;
+    /// use tessera_spatial::CellGrid;
+    /// let x: Vec<Vector<2>> = vec![[3.0, 3.0].into(), [0.5, 0.0].into()];
+    /// let grid = CellGrid::build(&x, 1.0);
+    /// assert_eq!(grid.cell_of_particle(0), grid.linear(grid.cell_of(&x[0])));
+    /// assert_eq!(grid.coordinates(grid.cell_of_particle(1)), grid.cell_of(&x[1]));
+    /// ```
+    #[inline]
+    pub fn cell_of_particle(&self, i: usize) -> usize {
+        self.cell_of_particle[i] as usize
+    }
+
+    /// The grid coordinates of the cell with linear index `linear` (the
+    /// inverse of [`Self::linear`]).
+    #[inline]
+    pub fn coordinates(&self, linear: usize) -> [usize; D] {
+        let mut c = [0usize; D];
+        let mut rest = linear;
+        for d in (0..D).rev() {
+            c[d] = rest % self.dims[d];
+            rest /= self.dims[d];
+        }
+        c
     }
 
     /// Row-major linear index of grid coordinates `c`.
@@ -303,6 +337,10 @@ impl<const D: usize> CellGrid<D> {
             let (start, end) = (self.cell_start[cell] as usize, self.cell_start[cell + 1] as usize);
             self.members[start..end].sort_unstable_by_key(|&i| (key[i as usize], i));
         }
+        // the permuted particles lie in cell order: particle k in the cell whose range holds k
+        for (cell, range) in self.cell_start.windows(2).enumerate() {
+            self.cell_of_particle[range[0] as usize..range[1] as usize].fill(cell as u32);
+        }
         std::mem::replace(&mut self.members, (0..key.len() as u32).collect())
     }
 }
@@ -350,6 +388,27 @@ fn dims_for<const D: usize>(extent: &Vector<D>, side: Real) -> [usize; D] {
 
 #[cfg(test)]
 mod tests {
+    /// Each particle's looked-up cell is the cell its position falls in, as
+    /// built and after the spatial reorder, and coordinates invert `linear`.
+    #[test]
+    fn looked_up_cells_are_the_cells_of_the_positions() {
+        let b = Boundary::Periodic { origin: Vector::<2>::zeros(), lengths: Vector::<2>::new(7.0, 5.0) };
+        let x: Vec<Vector<2>> =
+            (0..200).map(|k| Vector::<2>::new((k * 37 % 70) as Real * 0.1, (k * 11 % 50) as Real * 0.1)).collect();
+        let mut grid = CellGrid::build_in(&x, 1.0, &b);
+        let check = |grid: &CellGrid<2>, x: &[Vector<2>]| {
+            for (i, xi) in x.iter().enumerate() {
+                assert_eq!(grid.cell_of_particle(i), grid.linear(grid.cell_of(xi)), "particle {i}");
+                assert_eq!(grid.coordinates(grid.cell_of_particle(i)), grid.cell_of(xi));
+            }
+        };
+        check(&grid, &x);
+        let key: Vec<u64> = (0..200).rev().collect();
+        let order = grid.reorder_spatially(&key);
+        let permuted: Vec<Vector<2>> = order.iter().map(|&o| x[o as usize]).collect();
+        check(&grid, &permuted);
+    }
+
     /// Every cell inside a grid gets, from the fixed offsets, the block the
     /// general walk gives it, in the same order.
     #[test]

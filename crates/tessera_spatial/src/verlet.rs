@@ -98,12 +98,18 @@ impl VerletList {
                 for i in start..end {
                     let reach = forward_reach(n, i);
                     let forward = |j: usize| (1..=reach).contains(&cyclic_gap(n, i, j));
-                    // a cell whose members (ascending) all lie outside i's
-                    // forward window holds no forward partner: skip it whole
+                    // from a cell's first and last members (ascending): all in
+                    // i's forward window, none (skip the cell), or some
                     let may_hold = |first: usize, last: usize| {
-                        (last > i && first <= i + reach) || (i + reach >= n && first <= i + reach - n)
+                        if (first > i && last <= i + reach) || (i + reach >= n && last <= i + reach - n) {
+                            Members::All
+                        } else if (last > i && first <= i + reach) || (i + reach >= n && first <= i + reach - n) {
+                            Members::Some
+                        } else {
+                            Members::None
+                        }
                     };
-                    let adjacent = cells.around(grid, &search.positions[i]);
+                    let adjacent = cells.around(grid, i);
                     let mut crossed = false;
                     search.neighbours(&range, i, adjacent, may_hold, forward, |j, imaged| {
                         span = span.max(cyclic_gap(n, i, j as usize) + 1);
@@ -155,8 +161,8 @@ impl VerletList {
             .into_par_iter()
             .map_init(AdjacentCells::default, |cells, i| {
                 let mut n = 0;
-                let adjacent = cells.around(&grid, &positions[i]);
-                search.neighbours(&range, i, adjacent, |_, _| true, |j| j != i, |_, _| n += 1);
+                let adjacent = cells.around(&grid, i);
+                search.neighbours(&range, i, adjacent, |_, _| Members::Some, |j| j != i, |_, _| n += 1);
                 n
             })
             .sum()
@@ -323,15 +329,27 @@ struct AdjacentCells<const D: usize> {
 }
 
 impl<const D: usize> AdjacentCells<D> {
-    fn around(&mut self, grid: &CellGrid<D>, x: &Vector<D>) -> &[(usize, Vector<D>)] {
-        let c = grid.cell_of(x);
-        let linear = grid.linear(c);
+    /// The cells adjacent to particle `i`'s cell.
+    fn around(&mut self, grid: &CellGrid<D>, i: usize) -> &[(usize, Vector<D>)] {
+        let linear = grid.cell_of_particle(i);
         if self.cell != Some(linear) {
-            grid.adjacent_cells_shifted(c, &mut self.adjacent);
+            grid.adjacent_cells_shifted(grid.coordinates(linear), &mut self.adjacent);
             self.cell = Some(linear);
         }
         &self.adjacent
     }
+}
+
+/// Which members of a cell can pass a row's `keep` test
+/// ([`Search::neighbours`]), as told by the cell's first and last member.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Members {
+    /// None: the cell is skipped.
+    None,
+    /// Some: each member is tested.
+    Some,
+    /// All: no member is tested.
+    All,
 }
 
 /// The search for one particle's neighbours on a grid.
@@ -350,16 +368,17 @@ impl<const D: usize> Search<'_, D> {
     /// `i`'s cell that passes `keep` (tested first: it is the cheaper test)
     /// and lies within `range(i, j) + skin` of `i`, in the grid's cell order;
     /// `imaged` says whether the separation is an image across a face.
-    /// A cell is skipped whole when `may_hold(first, last)`, given its first
-    /// and last (smallest and largest) member, says none of its members can
-    /// pass `keep`.
+    /// `may_hold(first, last)`, given a cell's first and last (smallest and
+    /// largest) member, says whether none, some or all of its members pass
+    /// `keep`: a cell of none is skipped whole, and the members of a cell of
+    /// all are not tested one by one.
     #[inline]
     fn neighbours<F>(
         &self,
         range: &F,
         i: usize,
         adjacent: &[(usize, Vector<D>)],
-        may_hold: impl Fn(usize, usize) -> bool,
+        may_hold: impl Fn(usize, usize) -> Members,
         keep: impl Fn(usize) -> bool,
         mut found: impl FnMut(u32, bool),
     ) where
@@ -368,21 +387,42 @@ impl<const D: usize> Search<'_, D> {
         let xi = self.positions[i];
         for &(cell, shift) in adjacent {
             let members = self.grid.members(cell);
-            match (members.first(), members.last()) {
-                (Some(&first), Some(&last)) if may_hold(first as usize, last as usize) => {}
-                _ => continue,
+            let (Some(&first), Some(&last)) = (members.first(), members.last()) else {
+                continue;
+            };
+            match may_hold(first as usize, last as usize) {
+                Members::None => {}
+                Members::Some => self.cell_members(range, i, &xi, members, shift, &keep, &mut found),
+                Members::All => self.cell_members(range, i, &xi, members, shift, &|_| true, &mut found),
             }
-            // one loop per way of imaging, chosen per cell
-            if self.by_cell {
-                let shifted = shift != Vector::<D>::zeros();
-                self.scan(range, i, &xi, members, &keep, |plain| (plain + shift, shifted), &mut found);
-            } else {
-                let image = |plain: Vector<D>| {
-                    let d = self.grid.separation(plain);
-                    (d, d != plain)
-                };
-                self.scan(range, i, &xi, members, &keep, image, &mut found);
-            }
+        }
+    }
+
+    /// One adjacent cell of [`Self::neighbours`], with its `shift`: one loop
+    /// per way of imaging.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn cell_members<F>(
+        &self,
+        range: &F,
+        i: usize,
+        xi: &Vector<D>,
+        members: &[u32],
+        shift: Vector<D>,
+        keep: &impl Fn(usize) -> bool,
+        found: &mut impl FnMut(u32, bool),
+    ) where
+        F: Fn(usize, usize) -> Option<Real>,
+    {
+        if self.by_cell {
+            let shifted = shift != Vector::<D>::zeros();
+            self.scan(range, i, xi, members, keep, |plain| (plain + shift, shifted), found);
+        } else {
+            let image = |plain: Vector<D>| {
+                let d = self.grid.separation(plain);
+                (d, d != plain)
+            };
+            self.scan(range, i, xi, members, keep, image, found);
         }
     }
 
