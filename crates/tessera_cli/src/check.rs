@@ -5,7 +5,7 @@
 use std::{fmt::Write, path::Path};
 
 use tessera_core::KindId;
-use tessera_scene::Scene;
+use tessera_scene::{PreparedPhase, Scene};
 
 use crate::{
     error::CliError,
@@ -85,6 +85,9 @@ fn report<const D: usize>(scene: &Scene) -> Result<String, CliError> {
         let _ = writeln!(out, "  phase `{}`: about {shown} steps{masses}", p.name);
     }
     let _ = writeln!(out, "expected steps: about {total} ({simulated:.4e} s simulated)");
+    for line in phase_mass_lines(&plan.phases) {
+        let _ = writeln!(out, "{line}");
+    }
     let entries = sim.neighbour_entries();
     let n = plan.particle_count.max(1);
     let _ = writeln!(out, "neighbour entries: {entries} ({:.1} per particle)", entries as f64 / n as f64);
@@ -116,6 +119,66 @@ fn accuracy_line(mass_scale: f64, safety: f64) -> String {
         None => format!("{setting}; this mass scale is not measured (docs/accuracy.md measures x0.1, x1 and x10)"),
     }
 }
+
+/// What the heavier masses of the scene's phases are measured to cost
+/// (docs/accuracy.md): a compression on the 20-cell epithelium, against the
+/// next lighter masses; a phase without a compression on the spread cell's
+/// spreading. One line per distinct mass scale and kind of phase.
+fn phase_mass_lines<const D: usize>(phases: &[PreparedPhase<D>]) -> Vec<String> {
+    let mut seen: Vec<(bool, f64)> = Vec::new();
+    for p in phases.iter().filter(|p| p.mass_scale != 1.0) {
+        let kind = (p.stop.compression.is_some(), p.mass_scale);
+        if !seen.contains(&kind) {
+            seen.push(kind);
+        }
+    }
+    seen.into_iter()
+        .map(|(compression, scale)| {
+            let measured: &[(f64, &str)] = if compression { &COMPRESSION_MASSES } else { &RELAXATION_MASSES };
+            let (what, measures) = if compression {
+                ("compression phases", "x10, x30 and x100 on the epithelium")
+            } else {
+                ("phases without a compression", "x30 to x1000 on the spread cell")
+            };
+            match measured.iter().find(|(s, _)| (scale / s - 1.0).abs() < 1e-9) {
+                Some((_, cost)) => format!("masses x{scale} in {what}: {cost} (docs/accuracy.md)"),
+                None => format!("masses x{scale} in {what}: not measured (docs/accuracy.md measures {measures})"),
+            }
+        })
+        .collect()
+}
+
+/// Phase mass scales measured on the epithelium's compression to 40%
+/// (docs/accuracy.md, "The epithelium"), each against the next lighter.
+const COMPRESSION_MASSES: [(f64, &str); 3] = [
+    (
+        100.0,
+        "on the epithelium compressed to 40%, against x30: wall force 4-69% off, the highest cell 9 um higher, the same buckle count, final positions 11 um apart (RMS; 6.9 um from x10's at 20%), for 1/2.5 of the steps; another seed moves the outcome more",
+    ),
+    (
+        30.0,
+        "on the epithelium compressed to 20%, against x10: wall force within 0-10%, the highest cell within 3.6 um, the same buckle count at other places, positions 2.6 um apart (RMS), for 1/2.6 of the steps",
+    ),
+    (10.0, "the lightest measured on the epithelium (the reference at 20%), 6.3 times the steps of x100"),
+];
+
+/// Phase mass scales measured on the spread cell's 2000 s of spreading
+/// (docs/accuracy.md, "A heavier phase for a slow relaxation").
+const RELAXATION_MASSES: [(f64, &str); 4] = [
+    (30.0, "on the spread cell's spreading, the stand-in for the scene's masses"),
+    (
+        100.0,
+        "on the spread cell's spreading, height within 0.4% and aspect ratio within 0.1% of x30, for 1/2.6 of the steps",
+    ),
+    (
+        300.0,
+        "on the spread cell's spreading, not quasi-static: the cell sinks 0.3 um lower than at x30 and leaks particles",
+    ),
+    (
+        1000.0,
+        "on the spread cell's spreading, not quasi-static: the cell sinks 0.5 um lower than at x30 and leaks particles",
+    ),
+];
 
 /// What a particle resolution other than the scene's own is measured to do
 /// (docs/accuracy.md: the round cell at four resolutions); `None` at 1.
@@ -168,6 +231,24 @@ mod tests {
         assert!(!chosen(&[]).contains("adaptive"));
         let adaptive = chosen(&["numerics.time_step.adaptive=true".to_string()]);
         assert!(adaptive.contains("adaptive: chosen again at every neighbour-list rebuild"), "{adaptive}");
+    }
+
+    /// The epithelium's compression phases (x100) report the price measured
+    /// on it; the same scale on a phase without a compression reports the
+    /// spread cell's, and an unmeasured scale says so.
+    #[test]
+    fn heavier_phases_report_their_measured_cost() {
+        let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/epithelium_fig10a.json");
+        let report =
+            |sets: &[&str]| check(&scene, &sets.iter().map(|s| s.to_string()).collect::<Vec<_>>(), None).unwrap();
+        let bundled = report(&[]);
+        let compression: Vec<&str> = bundled.lines().filter(|l| l.starts_with("masses x100 in compression")).collect();
+        assert_eq!(compression.len(), 1, "{bundled}");
+        assert!(compression[0].contains("against x30"), "{bundled}");
+        let settling = report(&["protocol[1].mass_scale=100"]);
+        assert!(settling.contains("masses x100 in phases without a compression: on the spread cell"), "{settling}");
+        let odd = report(&["protocol[2].mass_scale=7", "protocol[3].mass_scale=7"]);
+        assert!(odd.contains("masses x7 in compression phases: not measured"), "{odd}");
     }
 
     #[test]
