@@ -69,11 +69,11 @@ fn report<const D: usize>(scene: &Scene) -> Result<String, CliError> {
     let dts = phase_time_steps(&mut sim, &plan)?;
     let steps = expected_steps(&plan, sim.walls(), &dts);
     let (mut total, mut simulated) = (0u64, 0.0);
+    let scene_safety = scene.numerics.time_step.dt.is_none().then_some(scene.numerics.time_step.safety);
     for ((p, n), phase_dt) in plan.phases.iter().zip(&steps).zip(&dts) {
         total = total.saturating_add(*n);
         simulated += *n as f64 * phase_dt;
         let shown = if *n == u64::MAX { "unbounded".to_string() } else { n.to_string() };
-        let scene_safety = scene.numerics.time_step.dt.is_none().then_some(scene.numerics.time_step.safety);
         let mut own = Vec::new();
         if p.mass_scale != 1.0 {
             own.push(format!("masses x{}", p.mass_scale));

@@ -52,6 +52,39 @@ pub enum TimeStep {
     },
 }
 
+impl TimeStep {
+    /// The safety factor of an automatic or adaptive step; `None` for a
+    /// fixed one.
+    ///
+    /// ```
+    /// use tessera_sim::TimeStep;
+    /// assert_eq!(TimeStep::Adaptive { safety: 0.5 }.safety(), Some(0.5));
+    /// assert_eq!(TimeStep::Fixed { dt: 1e-6 }.safety(), None);
+    /// ```
+    pub fn safety(&self) -> Option<Real> {
+        match *self {
+            Self::Auto { safety } | Self::Adaptive { safety } => Some(safety),
+            Self::Fixed { .. } => None,
+        }
+    }
+
+    /// The same policy with another safety factor; `None` for a fixed step,
+    /// which has none.
+    ///
+    /// ```
+    /// use tessera_sim::TimeStep;
+    /// assert_eq!(TimeStep::Auto { safety: 0.5 }.with_safety(0.25), Some(TimeStep::Auto { safety: 0.25 }));
+    /// assert_eq!(TimeStep::Fixed { dt: 1e-6 }.with_safety(0.25), None);
+    /// ```
+    pub fn with_safety(self, safety: Real) -> Option<Self> {
+        match self {
+            Self::Auto { .. } => Some(Self::Auto { safety }),
+            Self::Adaptive { .. } => Some(Self::Adaptive { safety }),
+            Self::Fixed { .. } => None,
+        }
+    }
+}
+
 /// The time-step policy.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -15,7 +15,6 @@ use tessera_core::{CellId, KindId, PackSlot, Particle, ParticleId, Real, Vector}
 use tessera_mechanics::{PairLaw, Wall};
 
 use crate::{
-    TimeStep,
     builder::ParticleSpec,
     resources::{Clock, Model, Neighbourhood, Packed, Settings, WallSet},
     sim::Sim,
@@ -268,10 +267,8 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         world.insert_resource(NextParticleId(state.next_id));
         let mut settings = world.resource_mut::<Settings>();
         settings.dt = state.dt;
-        if let (TimeStep::Auto { safety } | TimeStep::Adaptive { safety }, Some(saved)) =
-            (&mut settings.time_step, state.safety)
-        {
-            *safety = saved;
+        if let Some(step) = state.safety.and_then(|saved| settings.time_step.with_safety(saved)) {
+            settings.time_step = step;
         }
         let mut walls = world.resource_mut::<WallSet<D>>();
         walls.walls = state.walls.clone();

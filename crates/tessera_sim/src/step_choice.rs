@@ -85,10 +85,7 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
     /// The safety factor of an automatic or adaptive step (`dt = safety x`
     /// the critical step); `None` for a fixed step.
     pub fn time_step_safety(&self) -> Option<Real> {
-        match self.resources().resource::<Settings>().time_step {
-            TimeStep::Auto { safety } | TimeStep::Adaptive { safety } => Some(safety),
-            TimeStep::Fixed { .. } => None,
-        }
+        self.resources().resource::<Settings>().time_step.safety()
     }
 
     /// Sets the safety factor of an automatic or adaptive step, from the next
@@ -120,12 +117,8 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         }
         let world = self.world_mut();
         let old = world.resource::<Settings>().time_step;
-        let new = match old {
-            TimeStep::Auto { .. } => TimeStep::Auto { safety },
-            TimeStep::Adaptive { .. } => TimeStep::Adaptive { safety },
-            TimeStep::Fixed { .. } => {
-                return Err(ParameterError::new("safety", safety, "needs an automatic step (no time_step.dt)").into());
-            }
+        let Some(new) = old.with_safety(safety) else {
+            return Err(ParameterError::new("safety", safety, "needs an automatic step (no time_step.dt)").into());
         };
         world.resource_mut::<Settings>().time_step = new;
         let choice = choose_step_or_keep::<L, D>(world).inspect_err(|_| {
