@@ -19,7 +19,11 @@ use std::ops::Range;
 use tessera_core::{Boundary, Real, Vector, boundary::near_image};
 use tessera_spatial::{Absorb, VerletList, Window, for_each_pair};
 
-use crate::{InteractionTable, PairLaw, Relation, law::equivalent_radius};
+use crate::{
+    InteractionTable, PairLaw, Relation,
+    law::equivalent_radius,
+    timestep::{BoundTerms, Contacts, CriticalStep, Dynamics, NoBound, PairShares, SceneExtent},
+};
 
 /// Read-only view of the packed particle buffers (all of one length).
 #[derive(Clone, Copy, Debug)]
@@ -97,6 +101,47 @@ impl<const D: usize> Absorb for PairForce<D> {
     }
 }
 
+impl<const D: usize> AsRef<PairForce<D>> for PairForce<D> {
+    fn as_ref(&self) -> &PairForce<D> {
+        self
+    }
+}
+
+impl<const D: usize> AsRef<PairSum<D>> for PairSum<D> {
+    fn as_ref(&self) -> &PairSum<D> {
+        self
+    }
+}
+
+/// A particle's sums `S` of a force pass that also gathered its contacts
+/// for the configuration bound of the critical step (the pass after a
+/// rebuild, [`pair_forces_and_bound`]); the sums read through [`AsRef`].
+///
+/// ```
+/// use tessera_core::Vector;
+/// use tessera_mechanics::kernel::{Bounded, PairForce};
+/// let sums = Bounded::<PairForce<2>>::default();
+/// assert_eq!(sums.as_ref().0, Vector::<2>::zeros());
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Bounded<S> {
+    sums: S,
+    contacts: Contacts,
+}
+
+impl<S> AsRef<S> for Bounded<S> {
+    fn as_ref(&self) -> &S {
+        &self.sums
+    }
+}
+
+impl<S: Absorb> Absorb for Bounded<S> {
+    fn absorb(&mut self, other: &Self) {
+        self.sums.absorb(&other.sums);
+        self.contacts.absorb(&other.contacts);
+    }
+}
+
 /// The sums of the last force pass, one per particle: the pair force alone
 /// when the scene needs neither the drag neighbourhood nor contact-force
 /// magnitudes, the whole [`PairSum`] otherwise. The pass and the integrator
@@ -117,6 +162,10 @@ pub enum PairSums<const D: usize> {
     Force(Vec<PairForce<D>>),
     /// Every sum of [`PairSum`].
     Full(Vec<PairSum<D>>),
+    /// The pair force, with the contacts of the configuration bound.
+    ForceBounded(Vec<Bounded<PairForce<D>>>),
+    /// Every sum, with the contacts of the configuration bound.
+    FullBounded(Vec<Bounded<PairSum<D>>>),
 }
 
 impl<const D: usize> Default for PairSums<D> {
@@ -131,6 +180,8 @@ impl<const D: usize> PairSums<D> {
         match self {
             Self::Force(f) => f.len(),
             Self::Full(s) => s.len(),
+            Self::ForceBounded(f) => f.len(),
+            Self::FullBounded(s) => s.len(),
         }
     }
 
@@ -142,19 +193,59 @@ impl<const D: usize> PairSums<D> {
     /// The sums of particle `i` (the drag and contact sums zero when they were
     /// not gathered); `None` past the end.
     pub fn get(&self, i: usize) -> Option<PairSum<D>> {
+        let force_alone = |&PairForce(force): &PairForce<D>| PairSum { force, ..PairSum::default() };
         match self {
-            Self::Force(f) => f.get(i).map(|&PairForce(force)| PairSum { force, ..PairSum::default() }),
+            Self::Force(f) => f.get(i).map(force_alone),
             Self::Full(s) => s.get(i).copied(),
+            Self::ForceBounded(f) => f.get(i).map(|b| force_alone(b.as_ref())),
+            Self::FullBounded(s) => s.get(i).map(|b| *b.as_ref()),
         }
     }
 
     /// The contact-force magnitude of particle `i` (zero when not gathered or
     /// past the end), N.
     pub fn contact(&self, i: usize) -> Real {
-        match self {
-            Self::Force(_) => 0.0,
-            Self::Full(s) => s.get(i).map_or(0.0, |s| s.contact),
-        }
+        self.get(i).map_or(0.0, |s| s.contact)
+    }
+}
+
+/// How the sums of one kind, `Self` or [`Bounded`] around it, are kept in
+/// [`PairSums`]: taken out for a pass (an empty buffer when the last pass
+/// kept another kind, whose buffer is dropped first) and put back.
+pub(crate) trait Stored<const D: usize>: Gather<D> {
+    fn take(sums: PairSums<D>) -> Vec<Self>;
+    fn put(values: Vec<Self>) -> PairSums<D>;
+    fn take_bounded(sums: PairSums<D>) -> Vec<Bounded<Self>>;
+    fn put_bounded(values: Vec<Bounded<Self>>) -> PairSums<D>;
+}
+
+impl<const D: usize> Stored<D> for PairForce<D> {
+    fn take(sums: PairSums<D>) -> Vec<Self> {
+        if let PairSums::Force(v) = sums { v } else { Vec::new() }
+    }
+    fn put(values: Vec<Self>) -> PairSums<D> {
+        PairSums::Force(values)
+    }
+    fn take_bounded(sums: PairSums<D>) -> Vec<Bounded<Self>> {
+        if let PairSums::ForceBounded(v) = sums { v } else { Vec::new() }
+    }
+    fn put_bounded(values: Vec<Bounded<Self>>) -> PairSums<D> {
+        PairSums::ForceBounded(values)
+    }
+}
+
+impl<const D: usize> Stored<D> for PairSum<D> {
+    fn take(sums: PairSums<D>) -> Vec<Self> {
+        if let PairSums::Full(v) = sums { v } else { Vec::new() }
+    }
+    fn put(values: Vec<Self>) -> PairSums<D> {
+        PairSums::Full(values)
+    }
+    fn take_bounded(sums: PairSums<D>) -> Vec<Bounded<Self>> {
+        if let PairSums::FullBounded(v) = sums { v } else { Vec::new() }
+    }
+    fn put_bounded(values: Vec<Bounded<Self>>) -> PairSums<D> {
+        PairSums::FullBounded(values)
     }
 }
 
@@ -176,6 +267,40 @@ pub(crate) trait Gather<const D: usize>: Absorb + Clone + Default + Send + Sync 
 
     /// The whole sum, where the drag and contact sums are gathered.
     fn full_mut(&mut self) -> Option<&mut PairSum<D>>;
+
+    /// The contacts of the configuration bound, where they are gathered.
+    #[inline]
+    fn contacts_mut(&mut self) -> Option<&mut Contacts> {
+        None
+    }
+}
+
+impl<const D: usize, S: Gather<D>> Gather<D> for Bounded<S> {
+    #[inline]
+    fn add_side<const DRAG: bool, const CONTACT: bool>(
+        &mut self,
+        push: Vector<D>,
+        f: Real,
+        alpha: Real,
+        partner_velocity: &Vector<D>,
+    ) {
+        self.sums.add_side::<DRAG, CONTACT>(push, f, alpha, partner_velocity);
+    }
+
+    #[inline]
+    fn force_mut(&mut self) -> &mut Vector<D> {
+        self.sums.force_mut()
+    }
+
+    #[inline]
+    fn full_mut(&mut self) -> Option<&mut PairSum<D>> {
+        self.sums.full_mut()
+    }
+
+    #[inline]
+    fn contacts_mut(&mut self) -> Option<&mut Contacts> {
+        Some(&mut self.contacts)
+    }
 }
 
 impl<const D: usize> Gather<D> for PairForce<D> {
@@ -264,31 +389,71 @@ pub fn pair_forces<L: PairLaw, const D: usize>(
     list: &VerletList,
     out: &mut PairSums<D>,
 ) {
+    pass(model, p, list, out, &NoBound);
+}
+
+/// [`pair_forces`], and from the same pass the configuration bound of the
+/// critical step ([`crate::timestep::configuration_bound`], to the bit):
+/// each pair's tangent stiffness is taken where its separation already is,
+/// so the re-check after a rebuild costs no pass of its own. `out` then
+/// holds [`PairSums::ForceBounded`] or [`PairSums::FullBounded`].
+#[allow(clippy::too_many_arguments)]
+pub fn pair_forces_and_bound<L: PairLaw, const D: usize>(
+    model: &ForceModel<L>,
+    p: &PackedParticles<D>,
+    list: &VerletList,
+    out: &mut PairSums<D>,
+    dynamics: Dynamics,
+    scene: &SceneExtent<D>,
+    t: Real,
+) -> CriticalStep {
+    pass(model, p, list, out, &BoundTerms::new(dynamics, scene, t)).unwrap_or_else(CriticalStep::unconstrained)
+}
+
+/// The force pass with the bound's shares `bound` gathers: one monomorphised
+/// loop per combination, so a scene pays only for what it uses.
+fn pass<L: PairLaw, const D: usize, B: PairShares<L, D>>(
+    model: &ForceModel<L>,
+    p: &PackedParticles<D>,
+    list: &VerletList,
+    out: &mut PairSums<D>,
+    bound: &B,
+) -> Option<CriticalStep> {
     let (law, table) = (model.law, model.table);
-    // one monomorphised loop per combination: a scene pays only for what it uses
     if !(model.drag || model.contact) {
-        let mut forces = match std::mem::take(out) {
-            PairSums::Force(forces) => forces,
-            PairSums::Full(_) => Vec::new(),
-        };
-        gather::<L, D, PairForce<D>, false, false>(law, table, p, list, sized(&mut forces, p.len()));
-        *out = PairSums::Force(forces);
-        return;
-    }
-    let mut sums = match std::mem::take(out) {
-        PairSums::Full(sums) => sums,
-        PairSums::Force(_) => Vec::new(),
-    };
-    let values = sized(&mut sums, p.len());
-    if !model.drag {
+        gather_into::<L, D, PairForce<D>, false, false, B>(law, table, p, list, out, bound)
+    } else if !model.drag {
         // contact magnitudes alone
-        gather::<L, D, PairSum<D>, false, true>(law, table, p, list, values)
+        gather_into::<L, D, PairSum<D>, false, true, B>(law, table, p, list, out, bound)
     } else if model.contact {
-        gather::<L, D, PairSum<D>, true, true>(law, table, p, list, values)
+        gather_into::<L, D, PairSum<D>, true, true, B>(law, table, p, list, out, bound)
     } else {
-        gather::<L, D, PairSum<D>, true, false>(law, table, p, list, values)
+        gather_into::<L, D, PairSum<D>, true, false, B>(law, table, p, list, out, bound)
     }
-    *out = PairSums::Full(sums);
+}
+
+/// One pass into sums of kind `S`, kept in `out`, and around each the
+/// contacts of the bound where `bound` gathers them (then the bound).
+fn gather_into<L: PairLaw, const D: usize, S: Stored<D>, const DRAG: bool, const CONTACT: bool, B: PairShares<L, D>>(
+    law: &L,
+    table: &InteractionTable<L>,
+    p: &PackedParticles<D>,
+    list: &VerletList,
+    out: &mut PairSums<D>,
+    bound: &B,
+) -> Option<CriticalStep> {
+    if B::GATHERS {
+        let mut values = S::take_bounded(std::mem::take(out));
+        gather::<L, D, Bounded<S>, DRAG, CONTACT, B>(law, table, p, list, sized(&mut values, p.len()), bound);
+        let step = bound.bound(law, table, p, &values, |v| &v.contacts);
+        *out = S::put_bounded(values);
+        step
+    } else {
+        let mut values = S::take(std::mem::take(out));
+        gather::<L, D, S, DRAG, CONTACT, B>(law, table, p, list, sized(&mut values, p.len()), bound);
+        *out = S::put(values);
+        None
+    }
 }
 
 /// `values` at length `n` (the pass resets each value as it starts).
@@ -297,19 +462,20 @@ fn sized<T: Clone + Default>(values: &mut Vec<T>, n: usize) -> &mut [T] {
     values
 }
 
-fn gather<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, const CONTACT: bool>(
+fn gather<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, const CONTACT: bool, B: PairShares<L, D>>(
     law: &L,
     table: &InteractionTable<L>,
     p: &PackedParticles<D>,
     list: &VerletList,
     out: &mut [S],
+    bound: &B,
 ) {
     match table.uniform() {
         Some(c) => for_each_pair(list, out, |rows, window| {
-            forward_passes::<L, D, S, DRAG, CONTACT>(law, &Uniform(c), p, list, rows, window)
+            forward_passes::<L, D, S, DRAG, CONTACT>(law, &Uniform(c), bound, p, list, rows, window)
         }),
         None => for_each_pair(list, out, |rows, window| {
-            forward_passes::<L, D, S, DRAG, CONTACT>(law, &Lookup(table), p, list, rows, window)
+            forward_passes::<L, D, S, DRAG, CONTACT>(law, &Lookup(table), bound, p, list, rows, window)
         }),
     }
 }
@@ -320,6 +486,7 @@ fn gather<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, const CONT
 fn forward_passes<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, const CONTACT: bool>(
     law: &L,
     coefficients: &impl PairCoefficients<L::Coefficients>,
+    bound: &impl PairShares<L, D>,
     p: &PackedParticles<D>,
     list: &VerletList,
     rows: Range<usize>,
@@ -327,9 +494,9 @@ fn forward_passes<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, co
 ) {
     for i in rows {
         if list.crosses_face(i) {
-            forward_pass::<L, D, S, DRAG, CONTACT, true>(law, coefficients, p, list, i, window)
+            forward_pass::<L, D, S, DRAG, CONTACT, true>(law, coefficients, bound, p, list, i, window)
         } else {
-            forward_pass::<L, D, S, DRAG, CONTACT, false>(law, coefficients, p, list, i, window)
+            forward_pass::<L, D, S, DRAG, CONTACT, false>(law, coefficients, bound, p, list, i, window)
         }
     }
 }
@@ -374,11 +541,13 @@ impl<C> PairCoefficients<C> for Uniform<'_, C> {
 /// Adds the forces of every forward pair of particle `i` to both particles
 /// (eqs 1 and 9, equal and opposite where the two directions share their
 /// coefficients), and the drag neighbourhood of eqs 8 and 11 to each side
-/// whose influence range the pair is within.
+/// whose influence range the pair is within; and where `bound` gathers
+/// them, each side's share of the configuration bound.
 #[inline]
 fn forward_pass<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, const CONTACT: bool, const IMAGE: bool>(
     law: &L,
     coefficients: &impl PairCoefficients<L::Coefficients>,
+    bound: &impl PairShares<L, D>,
     p: &PackedParticles<D>,
     list: &VerletList,
     i: usize,
@@ -404,6 +573,16 @@ fn forward_pass<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, cons
         let reach_ij = contact + law.range(c_ij);
         let reach_ji = if mirrored { reach_ij } else { contact + law.range(c_ji) };
         let r2 = d.norm_squared();
+        // the bound counts a pair its margin brings in range, so before the range test
+        let [bound_i, bound_j] = bound.shares(law, (c_ij, c_ji, mirrored), p, i, j, r2);
+        if let (Some(share), Some(contacts)) = (bound_i, mine.contacts_mut()) {
+            contacts.add(share);
+        }
+        if let Some(share) = bound_j
+            && let Some(contacts) = window.at(j).contacts_mut()
+        {
+            contacts.add(share);
+        }
         let (to_i, to_j) = (r2 <= reach_ij * reach_ij, r2 <= reach_ji * reach_ji);
         if !(to_i || to_j) {
             continue;
@@ -502,7 +681,10 @@ mod tests {
         let mut general = vec![PairSum::default(); n];
         for_each_pair(&list, &mut general, |rows, window| {
             for i in rows {
-                forward_pass::<PaperLaw, 2, PairSum<2>, true, true, true>(&law, &Lookup(&table), &p, &list, i, window)
+                let general = Lookup(&table);
+                forward_pass::<PaperLaw, 2, PairSum<2>, true, true, true>(
+                    &law, &general, &NoBound, &p, &list, i, window,
+                )
             }
         });
         assert_eq!(fast, general);
@@ -518,6 +700,58 @@ mod tests {
         pair_forces(&bare, &p, &list, &mut alone);
         let PairSums::Force(alone) = alone else { panic!("nothing but the force to gather") };
         assert!(alone.iter().zip(&fast).all(|(a, s)| a.0 == s.force), "the same forces");
+    }
+
+    /// The bound the force pass gathers is the bound of the re-check's own
+    /// pass, to the bit, and its forces are the force pass's: for one kind
+    /// and for two (coefficients looked up), with and without the margin of
+    /// an adaptive step, whatever the pass gathers beside the force.
+    #[test]
+    fn the_bound_of_the_force_pass_is_the_bound_of_its_own_pass() {
+        use crate::timestep::{KindInertia, configuration_bound};
+        let (_, x, radius, boundary) = periodic_box();
+        let paper = KindRegistry::paper();
+        let law = PaperLaw::default();
+        let n = x.len();
+        let (v, r) = (vec![Vector::<2>::zeros(); n], vec![radius; n]);
+        let cell = vec![CellId::NONE_PACKED; n];
+        let id: Vec<u64> = (0..n as u64).collect();
+        for (names, kind) in [(vec!["C"], vec![0u16; n]), (vec!["C", "N"], (0..n).map(|i| (i % 2) as u16).collect())] {
+            let mut kinds = KindRegistry::empty();
+            let mut inertia = Vec::new();
+            for name in &names {
+                let k = paper.get(paper.id(name).unwrap()).clone();
+                inertia.push(KindInertia { mass: k.mass, drag: 0.5 * k.mass, medium_drag: 2.0 * k.mass });
+                kinds.register(k).unwrap();
+            }
+            let table = InteractionTable::build(&law, &kinds, &InteractionSpec::all_pairs(&names)).unwrap();
+            assert_eq!(table.uniform().is_some(), names.len() == 1);
+            let reach = 2.0 * radius + table.max_range();
+            let skin = 0.3 * radius;
+            let list = VerletList::build_in(&x, reach, skin, &boundary, |_, _| Some(reach));
+            let p =
+                PackedParticles { position: &x, velocity: &v, radius: &r, kind: &kind, cell: &cell, id: &id, boundary };
+            for (margin, drag, contact) in [(0.0, false, false), (skin, true, true), (skin, false, true)] {
+                let scene = SceneExtent {
+                    max_radius: &[],
+                    inertia: &inertia,
+                    walls: &[],
+                    overlap_cap: 0.5,
+                    overlap_margin: margin,
+                };
+                let model = ForceModel { law: &law, table: &table, beta: &[0.5, 0.5], drag, contact };
+                let own = configuration_bound(&law, &table, Dynamics::Inertial, &p, &list, &scene, 0.0);
+                let (mut alone, mut bounded) = (PairSums::default(), PairSums::default());
+                pair_forces(&model, &p, &list, &mut alone);
+                let fused = pair_forces_and_bound(&model, &p, &list, &mut bounded, Dynamics::Inertial, &scene, 0.0);
+                let case = format!("kinds {names:?}, margin {margin}, drag {drag}, contact {contact}");
+                assert!(own.dt.is_finite() && own.dt > 0.0, "{case}: a bound");
+                assert_eq!(fused.dt.to_bits(), own.dt.to_bits(), "{case}");
+                assert_eq!(fused.source, own.source, "{case}");
+                assert!(matches!(bounded, PairSums::ForceBounded(_) | PairSums::FullBounded(_)), "{case}");
+                assert!((0..n).all(|i| bounded.get(i) == alone.get(i)), "{case}: the same sums");
+            }
+        }
     }
 
     #[test]

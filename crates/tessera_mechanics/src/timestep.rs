@@ -240,7 +240,8 @@ pub fn name_stiffest_partner<L: PairLaw, const D: usize>(
 
 /// [`configuration_critical_step`] without naming the partner (`partner` is
 /// `None`): for a caller that reads the step alone, as the re-check at a
-/// rebuild does until the step fails.
+/// rebuild does until the step fails. [`crate::kernel::pair_forces_and_bound`]
+/// gives the same step, bit for bit, from the force pass.
 pub fn configuration_bound<L: PairLaw, const D: usize>(
     law: &L,
     table: &InteractionTable<L>,
@@ -250,25 +251,38 @@ pub fn configuration_bound<L: PairLaw, const D: usize>(
     scene: &SceneExtent<D>,
     t: Real,
 ) -> CriticalStep {
-    // the coupling of every ordered pair of kinds, once (not a square root per pair)
-    let kinds = scene.inertia.len();
-    let couplings: Vec<Option<Real>> =
-        (0..kinds * kinds).map(|k| coupling(dynamics, &scene.inertia[k / kinds], &scene.inertia[k % kinds])).collect();
+    let terms = BoundTerms::new(dynamics, scene, t);
     let mut rows = vec![Contacts::default(); p.len()];
     match table.uniform() {
         Some(c) => for_each_pair(list, &mut rows, |range, window| {
-            range.for_each(|i| pair_contacts(law, &Uniform(c), &couplings, p, list, scene, i, window))
+            range.for_each(|i| pair_contacts(law, &Uniform(c), &terms, p, list, i, window))
         }),
         None => for_each_pair(list, &mut rows, |range, window| {
-            range.for_each(|i| pair_contacts(law, &Lookup(table), &couplings, p, list, scene, i, window))
+            range.for_each(|i| pair_contacts(law, &Lookup(table), &terms, p, list, i, window))
         }),
     }
+    bound_of_contacts(law, table, dynamics, p, scene, t, &rows, |row| row)
+}
+
+/// The bound of [`configuration_bound`] from each particle's gathered
+/// contacts (`rows`, one per particle, each read by `contacts`).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn bound_of_contacts<L: PairLaw, const D: usize, R: Sync>(
+    law: &L,
+    table: &InteractionTable<L>,
+    dynamics: Dynamics,
+    p: &PackedParticles<D>,
+    scene: &SceneExtent<D>,
+    t: Real,
+    rows: &[R],
+    contacts: impl Fn(&R) -> &Contacts + Sync,
+) -> CriticalStep {
     let per_chunk: Vec<CriticalStep> = rows
         .par_chunks(CHUNK)
         .enumerate()
         .map(|(chunk, rows)| {
             rows.iter().enumerate().fold(CriticalStep::unconstrained(), |best, (k, row)| {
-                best.min(particle_critical_step(law, table, dynamics, p, scene, t, chunk * CHUNK + k, row))
+                best.min(particle_critical_step(law, table, dynamics, p, scene, t, chunk * CHUNK + k, contacts(row)))
             })
         })
         .collect();
@@ -279,8 +293,8 @@ pub fn configuration_bound<L: PairLaw, const D: usize>(
 /// partner is not tracked here: which one it is, a branch per pair could not
 /// predict, and only the particle that sets the step needs it
 /// ([`stiffest_partner`]).
-#[derive(Clone, Copy, Debug, Default)]
-struct Contacts {
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Contacts {
     /// Contacts with particles and walls.
     count: u32,
     /// Sum of the tangent stiffnesses k_IJ, N/m.
@@ -293,7 +307,10 @@ struct Contacts {
 }
 
 impl Contacts {
-    fn add(&mut self, k: Real, coupling: Option<Real>) {
+    /// Adds one contact of tangent stiffness `k`, with the partner's
+    /// coupling where it is mobile (a [`Share`]).
+    #[inline]
+    pub(crate) fn add(&mut self, (k, coupling): Share) {
         self.count += 1;
         self.stiffness += k;
         if let Some(c) = coupling {
@@ -312,6 +329,104 @@ impl Absorb for Contacts {
     }
 }
 
+/// What one side of a pair adds to its particle's [`Contacts`]: the tangent
+/// stiffness, and the coupling to the partner where the partner is mobile.
+pub(crate) type Share = (Real, Option<Real>);
+
+/// What a pass over the pairs adds to the contacts of the configuration
+/// bound: nothing ([`NoBound`], for a force pass alone) or each pair's
+/// [`Share`]s ([`BoundTerms`]).
+pub(crate) trait PairShares<L: PairLaw, const D: usize>: Sync {
+    /// Whether a pass gathers contacts for a bound at all.
+    const GATHERS: bool;
+
+    /// The shares of the listed pair (`i`, `j`) at squared distance `r2`:
+    /// to `i`'s contacts and to `j`'s (none where nothing is gathered).
+    #[inline(always)]
+    fn shares(
+        &self,
+        _law: &L,
+        _pair: (&L::Coefficients, &L::Coefficients, bool),
+        _p: &PackedParticles<D>,
+        _i: usize,
+        _j: usize,
+        _r2: Real,
+    ) -> [Option<Share>; 2] {
+        [None, None]
+    }
+
+    /// The bound from the gathered `rows` (each read by `contacts`); `None`
+    /// where nothing was gathered.
+    fn bound<R: Sync>(
+        &self,
+        _law: &L,
+        _table: &InteractionTable<L>,
+        _p: &PackedParticles<D>,
+        _rows: &[R],
+        _contacts: impl Fn(&R) -> &Contacts + Sync,
+    ) -> Option<CriticalStep> {
+        None
+    }
+}
+
+/// No bound: a force pass alone.
+pub(crate) struct NoBound;
+
+impl<L: PairLaw, const D: usize> PairShares<L, D> for NoBound {
+    const GATHERS: bool = false;
+}
+
+/// The bound of the configuration at time `t`: the dynamics, the scene and
+/// the coupling of every ordered pair of kinds (once, not a square root per
+/// pair), as each pair's shares and each particle's bound need them.
+pub(crate) struct BoundTerms<'a, const D: usize> {
+    dynamics: Dynamics,
+    scene: &'a SceneExtent<'a, D>,
+    t: Real,
+    couplings: Vec<Option<Real>>,
+}
+
+impl<'a, const D: usize> BoundTerms<'a, D> {
+    pub(crate) fn new(dynamics: Dynamics, scene: &'a SceneExtent<'a, D>, t: Real) -> Self {
+        let kinds = scene.inertia.len();
+        let couplings = (0..kinds * kinds)
+            .map(|k| coupling(dynamics, &scene.inertia[k / kinds], &scene.inertia[k % kinds]))
+            .collect();
+        Self { dynamics, scene, t, couplings }
+    }
+}
+
+impl<L: PairLaw, const D: usize> PairShares<L, D> for BoundTerms<'_, D> {
+    const GATHERS: bool = true;
+
+    fn bound<R: Sync>(
+        &self,
+        law: &L,
+        table: &InteractionTable<L>,
+        p: &PackedParticles<D>,
+        rows: &[R],
+        contacts: impl Fn(&R) -> &Contacts + Sync,
+    ) -> Option<CriticalStep> {
+        Some(bound_of_contacts(law, table, self.dynamics, p, self.scene, self.t, rows, contacts))
+    }
+
+    #[inline(always)]
+    fn shares(
+        &self,
+        law: &L,
+        pair: (&L::Coefficients, &L::Coefficients, bool),
+        p: &PackedParticles<D>,
+        i: usize,
+        j: usize,
+        r2: Real,
+    ) -> [Option<Share>; 2] {
+        let kinds = self.scene.inertia.len();
+        let (ki, kj) = (p.kind[i] as usize, p.kind[j] as usize);
+        let (k_ij, k_ji) = pair_stiffness(law, pair, p, self.scene, i, j, r2);
+        [k_ij.map(|k| (k, self.couplings[ki * kinds + kj])), k_ji.map(|k| (k, self.couplings[kj * kinds + ki]))]
+    }
+}
+
 /// The coupling of a mobile body to a mobile partner (see [`Contacts`]).
 fn coupling(dynamics: Dynamics, me: &KindInertia, other: &KindInertia) -> Option<Real> {
     other.mobile().then(|| match dynamics {
@@ -322,19 +437,16 @@ fn coupling(dynamics: Dynamics, me: &KindInertia, other: &KindInertia) -> Option
 
 /// Adds the tangent stiffness of each forward pair of `i` in range to the
 /// contacts of whichever of its two particles is mobile.
-#[allow(clippy::too_many_arguments)]
 fn pair_contacts<L: PairLaw, const D: usize>(
     law: &L,
     coefficients: &impl PairCoefficients<L::Coefficients>,
-    couplings: &[Option<Real>],
+    terms: &BoundTerms<D>,
     p: &PackedParticles<D>,
     list: &VerletList,
-    scene: &SceneExtent<D>,
     i: usize,
     window: &mut Window<Contacts>,
 ) {
     let (ki, ci) = (p.kind[i], p.cell[i]);
-    let kinds = scene.inertia.len();
     let image = list.crosses_face(i);
     let mut mine = Contacts::default();
     for &j in list.forward(i) {
@@ -344,13 +456,12 @@ fn pair_contacts<L: PairLaw, const D: usize>(
         };
         let d = p.position[j] - p.position[i];
         let r2 = if image { p.boundary.separation(d) } else { d }.norm_squared();
-        let kj = p.kind[j] as usize;
-        let (k_ij, k_ji) = pair_stiffness(law, pair, p, scene, i, j, r2);
-        if let Some(k) = k_ij {
-            mine.add(k, couplings[ki as usize * kinds + kj]);
+        let [to_i, to_j] = terms.shares(law, pair, p, i, j, r2);
+        if let Some(share) = to_i {
+            mine.add(share);
         }
-        if let Some(k) = k_ji {
-            window.at(j).add(k, couplings[kj * kinds + ki as usize]);
+        if let Some(share) = to_j {
+            window.at(j).add(share);
         }
     }
     window.at(i).absorb(&mine);

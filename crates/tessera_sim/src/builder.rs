@@ -653,6 +653,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
             list: VerletList::default(),
             tracker: SkinTracker::new(skin),
             rebuilds: 0,
+            bound_due: false,
         });
         world.insert_resource(Clock::default());
         world.insert_resource(Halt::default());
@@ -681,6 +682,8 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         ));
         world.resource_mut::<Settings>().recheck_critical = false;
         pool.install(|| prepare.run(&mut world));
+        // the step is chosen below, from this list; no force pass bounds it again
+        world.resource_mut::<Neighbourhood<D>>().bound_due = false;
         let StepChoice { critical, dt } = choose_step::<L, D>(&world)?;
         {
             let mut settings = world.resource_mut::<Settings>();

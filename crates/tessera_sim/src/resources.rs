@@ -222,4 +222,7 @@ pub struct Neighbourhood<const D: usize> {
     pub tracker: SkinTracker<D>,
     /// Rebuilds so far.
     pub rebuilds: u64,
+    /// Whether the next force pass bounds the critical step of the list just
+    /// built (a re-check, or the adaptive step's choice).
+    pub bound_due: bool,
 }

@@ -19,7 +19,7 @@ use tessera_core::{
 use tessera_integrate::{GatheredForces, StepInputs, StepState, advance};
 use tessera_mechanics::{
     CriticalSource, CriticalStep, ForceModel, PairForce, PairLaw, PairSum, PairSums, kernel,
-    timestep::{SceneExtent, configuration_bound, configuration_critical_step, name_stiffest_partner},
+    timestep::{SceneExtent, configuration_critical_step, name_stiffest_partner},
     wall::wall_forces,
 };
 use tessera_spatial::{CellGrid, VerletList};
@@ -135,17 +135,15 @@ pub(crate) fn pack<const D: usize>(
 }
 
 /// Rebuilds the neighbour list (re-sorting the buffers spatially) when the skin
-/// criterion or a layout change asks for it, and re-checks the critical step
-/// (or, with an adaptive step, chooses dt again).
-#[allow(clippy::too_many_arguments)]
+/// criterion or a layout change asks for it, and asks the force pass to
+/// re-check the critical step on it (or, with an adaptive step, to choose dt
+/// again).
 pub(crate) fn neighbours<L: PairLaw, const D: usize>(
     mut packed: ResMut<Packed<D>>,
     mut hood: ResMut<Neighbourhood<D>>,
     model: Res<Model<L>>,
-    mut settings: ResMut<Settings>,
-    walls: Res<WallSet<D>>,
-    clock: Res<Clock>,
-    mut halt: ResMut<Halt>,
+    settings: Res<Settings>,
+    halt: Res<Halt>,
     mut slots: Query<&mut PackSlot>,
 ) {
     if halt.0.is_some() {
@@ -155,23 +153,8 @@ pub(crate) fn neighbours<L: PairLaw, const D: usize>(
         return;
     }
     rebuild(&mut packed, &mut hood, &model, &settings, &mut slots);
-    let adaptive = settings.adaptive_safety();
     let recheck = settings.recheck_critical && !settings.allow_above_critical;
-    if adaptive.is_none() && !recheck {
-        return;
-    }
-    let (view, scene) = (packed.view(), scene_extent(&model, &settings, &walls));
-    // the step alone; the partner is named only for a step that fails
-    let mut critical =
-        configuration_bound(&model.law, &model.table, settings.dynamics(), &view, &hood.list, &scene, clock.time);
-    if let Some(safety) = adaptive {
-        if critical.dt.is_finite() {
-            settings.dt = safety * critical.dt;
-        }
-    } else if settings.dt > critical.dt {
-        name_stiffest_partner(&mut critical, &model.law, &model.table, &view, &hood.list, &scene);
-        halt.0 = Some(time_step_error(&packed, &clock, &settings, &critical));
-    }
+    hood.bound_due = settings.adaptive_safety().is_some() || recheck;
 }
 
 fn rebuild<L: PairLaw, const D: usize>(
@@ -277,16 +260,9 @@ fn scene_extent<'a, L: PairLaw, const D: usize>(
     }
 }
 
-fn time_step_error<const D: usize>(
-    packed: &Packed<D>,
-    clock: &Clock,
-    settings: &Settings,
-    critical: &CriticalStep,
-) -> InstabilityError {
+fn time_step_error(id: &[u64], clock: &Clock, settings: &Settings, critical: &CriticalStep) -> InstabilityError {
     let (particle, partner) = match critical.source {
-        CriticalSource::Particle { index, partner } => {
-            (ParticleId(packed.id[index]), partner.map(|j| ParticleId(packed.id[j])))
-        }
+        CriticalSource::Particle { index, partner } => (ParticleId(id[index]), partner.map(|j| ParticleId(id[j]))),
         _ => (ParticleId(u64::MAX), None),
     };
     InstabilityError {
@@ -301,15 +277,18 @@ fn time_step_error<const D: usize>(
     }
 }
 
-/// Pair laws, walls and the drag neighbourhood, gathered per particle.
+/// Pair laws, walls and the drag neighbourhood, gathered per particle; after
+/// a rebuild, in the same pass, the configuration bound of the critical
+/// step: an adaptive step is chosen from it, a fixed one that exceeds it halts.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn forces<L: PairLaw, const D: usize>(
     mut packed: ResMut<Packed<D>>,
-    hood: Res<Neighbourhood<D>>,
+    mut hood: ResMut<Neighbourhood<D>>,
     model: Res<Model<L>>,
-    settings: Res<Settings>,
+    mut settings: ResMut<Settings>,
     mut walls: ResMut<WallSet<D>>,
     clock: Res<Clock>,
-    halt: Res<Halt>,
+    mut halt: ResMut<Halt>,
 ) {
     if halt.0.is_some() {
         return;
@@ -324,18 +303,33 @@ pub(crate) fn forces<L: PairLaw, const D: usize>(
     let packed = &mut *packed;
     let mut sums = std::mem::take(&mut packed.sums);
     let view = packed.view();
-    kernel::pair_forces(&fm, &view, &hood.list, &mut sums);
+    if std::mem::take(&mut hood.bound_due) {
+        let scene = scene_extent(&model, &settings, &walls);
+        let mut critical =
+            kernel::pair_forces_and_bound(&fm, &view, &hood.list, &mut sums, settings.dynamics(), &scene, clock.time);
+        if let Some(safety) = settings.adaptive_safety() {
+            if critical.dt.is_finite() {
+                settings.dt = safety * critical.dt;
+            }
+        } else if settings.dt > critical.dt {
+            // the partner is named only for a step that fails
+            name_stiffest_partner(&mut critical, &model.law, &model.table, &view, &hood.list, &scene);
+            halt.0 = Some(time_step_error(&packed.id, &clock, &settings, &critical));
+        }
+    } else {
+        kernel::pair_forces(&fm, &view, &hood.list, &mut sums);
+    }
     walls.reactions = wall_forces(&fm, &walls.walls, clock.time, &view, &mut sums);
     packed.sums = sums;
 }
 
 /// The pair forces alone, as the integrator reads them (no relative drag).
-struct ForcesOnly<'a, const D: usize>(&'a [PairForce<D>]);
+struct ForcesOnly<'a, T>(&'a [T]);
 
-impl<const D: usize> GatheredForces<D> for ForcesOnly<'_, D> {
+impl<const D: usize, T: AsRef<PairForce<D>> + Sync> GatheredForces<D> for ForcesOnly<'_, T> {
     #[inline]
     fn pair_force(&self, i: usize) -> Vector<D> {
-        self.0[i].0
+        self.0[i].as_ref().0
     }
 
     #[inline]
@@ -345,20 +339,20 @@ impl<const D: usize> GatheredForces<D> for ForcesOnly<'_, D> {
 }
 
 /// The whole gathered sums, with the drag neighbourhood where drag is on.
-struct WholeSums<'a, const D: usize> {
-    sums: &'a [PairSum<D>],
+struct WholeSums<'a, T> {
+    sums: &'a [T],
     drag: bool,
 }
 
-impl<const D: usize> GatheredForces<D> for WholeSums<'_, D> {
+impl<const D: usize, T: AsRef<PairSum<D>> + Sync> GatheredForces<D> for WholeSums<'_, T> {
     #[inline]
     fn pair_force(&self, i: usize) -> Vector<D> {
-        self.sums[i].force
+        self.sums[i].as_ref().force
     }
 
     #[inline]
     fn neighbour_mean_velocity(&self, i: usize) -> Option<Vector<D>> {
-        let sum = &self.sums[i];
+        let sum = self.sums[i].as_ref();
         (self.drag && sum.neighbours > 0).then(|| sum.velocity_sum / sum.neighbours as Real)
     }
 }
@@ -403,6 +397,8 @@ pub(crate) fn integrate<L: PairLaw, const D: usize>(
     let result = match &packed.sums {
         PairSums::Force(forces) => advance(&inputs, &ForcesOnly(forces), state),
         PairSums::Full(sums) => advance(&inputs, &WholeSums { sums, drag: model.drag }, state),
+        PairSums::ForceBounded(forces) => advance(&inputs, &ForcesOnly(forces), state),
+        PairSums::FullBounded(sums) => advance(&inputs, &WholeSums { sums, drag: model.drag }, state),
     };
     match result {
         Ok(()) => {
