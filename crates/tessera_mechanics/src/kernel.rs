@@ -101,38 +101,13 @@ impl<const D: usize> Absorb for PairForce<D> {
     }
 }
 
-impl<const D: usize> AsRef<PairForce<D>> for PairForce<D> {
-    fn as_ref(&self) -> &PairForce<D> {
-        self
-    }
-}
-
-impl<const D: usize> AsRef<PairSum<D>> for PairSum<D> {
-    fn as_ref(&self) -> &PairSum<D> {
-        self
-    }
-}
-
-/// A particle's sums `S` of a force pass that also gathered its contacts
-/// for the configuration bound of the critical step (the pass after a
-/// rebuild, [`pair_forces_and_bound`]); the sums read through [`AsRef`].
-///
-/// ```
-/// use tessera_core::Vector;
-/// use tessera_mechanics::kernel::{Bounded, PairForce};
-/// let sums = Bounded::<PairForce<2>>::default();
-/// assert_eq!(sums.as_ref().0, Vector::<2>::zeros());
-/// ```
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Bounded<S> {
+/// A particle's sums `S` of a force pass that also gathers its contacts for
+/// the configuration bound of the critical step (the pass after a rebuild,
+/// [`pair_forces_and_bound`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Bounded<S> {
     sums: S,
     contacts: Contacts,
-}
-
-impl<S> AsRef<S> for Bounded<S> {
-    fn as_ref(&self) -> &S {
-        &self.sums
-    }
 }
 
 impl<S: Absorb> Absorb for Bounded<S> {
@@ -162,10 +137,6 @@ pub enum PairSums<const D: usize> {
     Force(Vec<PairForce<D>>),
     /// Every sum of [`PairSum`].
     Full(Vec<PairSum<D>>),
-    /// The pair force, with the contacts of the configuration bound.
-    ForceBounded(Vec<Bounded<PairForce<D>>>),
-    /// Every sum, with the contacts of the configuration bound.
-    FullBounded(Vec<Bounded<PairSum<D>>>),
 }
 
 impl<const D: usize> Default for PairSums<D> {
@@ -180,8 +151,6 @@ impl<const D: usize> PairSums<D> {
         match self {
             Self::Force(f) => f.len(),
             Self::Full(s) => s.len(),
-            Self::ForceBounded(f) => f.len(),
-            Self::FullBounded(s) => s.len(),
         }
     }
 
@@ -193,30 +162,28 @@ impl<const D: usize> PairSums<D> {
     /// The sums of particle `i` (the drag and contact sums zero when they were
     /// not gathered); `None` past the end.
     pub fn get(&self, i: usize) -> Option<PairSum<D>> {
-        let force_alone = |&PairForce(force): &PairForce<D>| PairSum { force, ..PairSum::default() };
         match self {
-            Self::Force(f) => f.get(i).map(force_alone),
+            Self::Force(f) => f.get(i).map(|&PairForce(force)| PairSum { force, ..PairSum::default() }),
             Self::Full(s) => s.get(i).copied(),
-            Self::ForceBounded(f) => f.get(i).map(|b| force_alone(b.as_ref())),
-            Self::FullBounded(s) => s.get(i).map(|b| *b.as_ref()),
         }
     }
 
     /// The contact-force magnitude of particle `i` (zero when not gathered or
     /// past the end), N.
     pub fn contact(&self, i: usize) -> Real {
-        self.get(i).map_or(0.0, |s| s.contact)
+        match self {
+            Self::Force(_) => 0.0,
+            Self::Full(s) => s.get(i).map_or(0.0, |s| s.contact),
+        }
     }
 }
 
-/// How the sums of one kind, `Self` or [`Bounded`] around it, are kept in
-/// [`PairSums`]: taken out for a pass (an empty buffer when the last pass
-/// kept another kind, whose buffer is dropped first) and put back.
+/// How the sums of one kind are kept in [`PairSums`]: taken out for a pass
+/// (an empty buffer when the last pass kept the other kind, whose buffer is
+/// dropped first) and put back.
 pub(crate) trait Stored<const D: usize>: Gather<D> {
     fn take(sums: PairSums<D>) -> Vec<Self>;
     fn put(values: Vec<Self>) -> PairSums<D>;
-    fn take_bounded(sums: PairSums<D>) -> Vec<Bounded<Self>>;
-    fn put_bounded(values: Vec<Bounded<Self>>) -> PairSums<D>;
 }
 
 impl<const D: usize> Stored<D> for PairForce<D> {
@@ -226,12 +193,6 @@ impl<const D: usize> Stored<D> for PairForce<D> {
     fn put(values: Vec<Self>) -> PairSums<D> {
         PairSums::Force(values)
     }
-    fn take_bounded(sums: PairSums<D>) -> Vec<Bounded<Self>> {
-        if let PairSums::ForceBounded(v) = sums { v } else { Vec::new() }
-    }
-    fn put_bounded(values: Vec<Bounded<Self>>) -> PairSums<D> {
-        PairSums::ForceBounded(values)
-    }
 }
 
 impl<const D: usize> Stored<D> for PairSum<D> {
@@ -240,12 +201,6 @@ impl<const D: usize> Stored<D> for PairSum<D> {
     }
     fn put(values: Vec<Self>) -> PairSums<D> {
         PairSums::Full(values)
-    }
-    fn take_bounded(sums: PairSums<D>) -> Vec<Bounded<Self>> {
-        if let PairSums::FullBounded(v) = sums { v } else { Vec::new() }
-    }
-    fn put_bounded(values: Vec<Bounded<Self>>) -> PairSums<D> {
-        PairSums::FullBounded(values)
     }
 }
 
@@ -395,8 +350,7 @@ pub fn pair_forces<L: PairLaw, const D: usize>(
 /// [`pair_forces`], and from the same pass the configuration bound of the
 /// critical step ([`crate::timestep::configuration_bound`], to the bit):
 /// each pair's tangent stiffness is taken where its separation already is,
-/// so the re-check after a rebuild costs no pass of its own. `out` then
-/// holds [`PairSums::ForceBounded`] or [`PairSums::FullBounded`].
+/// so the re-check after a rebuild costs no pass of its own.
 #[allow(clippy::too_many_arguments)]
 pub fn pair_forces_and_bound<L: PairLaw, const D: usize>(
     model: &ForceModel<L>,
@@ -443,10 +397,13 @@ fn gather_into<L: PairLaw, const D: usize, S: Stored<D>, const DRAG: bool, const
     bound: &B,
 ) -> Option<CriticalStep> {
     if B::GATHERS {
-        let mut values = S::take_bounded(std::mem::take(out));
+        // the last pass's sums go first: this pass holds its own, with the contacts
+        *out = PairSums::default();
+        let mut values = Vec::new();
         gather::<L, D, Bounded<S>, DRAG, CONTACT, B>(law, table, p, list, sized(&mut values, p.len()), bound);
         let step = bound.bound(law, table, p, &values, |v| &v.contacts);
-        *out = S::put_bounded(values);
+        // the sums keep the buffer (collected in place) and the contacts' share of it is given back
+        *out = S::put(values.into_iter().map(|v| v.sums).collect());
         step
     } else {
         let mut values = S::take(std::mem::take(out));
@@ -748,7 +705,6 @@ mod tests {
                 assert!(own.dt.is_finite() && own.dt > 0.0, "{case}: a bound");
                 assert_eq!(fused.dt.to_bits(), own.dt.to_bits(), "{case}");
                 assert_eq!(fused.source, own.source, "{case}");
-                assert!(matches!(bounded, PairSums::ForceBounded(_) | PairSums::FullBounded(_)), "{case}");
                 assert!((0..n).all(|i| bounded.get(i) == alone.get(i)), "{case}: the same sums");
             }
         }

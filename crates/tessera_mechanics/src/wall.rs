@@ -141,8 +141,6 @@ pub fn wall_forces<L: PairLaw, const D: usize>(
     let partials = match sums {
         PairSums::Force(forces) => wall_partials(model, walls, t, p, forces),
         PairSums::Full(sums) => wall_partials(model, walls, t, p, sums),
-        PairSums::ForceBounded(forces) => wall_partials(model, walls, t, p, forces),
-        PairSums::FullBounded(sums) => wall_partials(model, walls, t, p, sums),
     };
     let mut total = vec![WallReaction::<D>::default(); walls.len()];
     for chunk in partials {

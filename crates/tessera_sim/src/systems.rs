@@ -226,7 +226,7 @@ fn list_on_grid<L: PairLaw, const D: usize>(
 /// The grid cell size: the longest listed distance, so that neighbours are in
 /// adjacent cells.
 fn list_cell_size<L: PairLaw, const D: usize>(packed: &Packed<D>, model: &Model<L>, settings: &Settings) -> Real {
-    let max_radius = packed.radius.iter().copied().fold(0.0, Real::max);
+    let max_radius = packed.radius.par_iter().copied().reduce(|| 0.0, Real::max);
     2.0 * max_radius + model.table.max_range() + settings.skin
 }
 
@@ -324,12 +324,12 @@ pub(crate) fn forces<L: PairLaw, const D: usize>(
 }
 
 /// The pair forces alone, as the integrator reads them (no relative drag).
-struct ForcesOnly<'a, T>(&'a [T]);
+struct ForcesOnly<'a, const D: usize>(&'a [PairForce<D>]);
 
-impl<const D: usize, T: AsRef<PairForce<D>> + Sync> GatheredForces<D> for ForcesOnly<'_, T> {
+impl<const D: usize> GatheredForces<D> for ForcesOnly<'_, D> {
     #[inline]
     fn pair_force(&self, i: usize) -> Vector<D> {
-        self.0[i].as_ref().0
+        self.0[i].0
     }
 
     #[inline]
@@ -339,20 +339,20 @@ impl<const D: usize, T: AsRef<PairForce<D>> + Sync> GatheredForces<D> for Forces
 }
 
 /// The whole gathered sums, with the drag neighbourhood where drag is on.
-struct WholeSums<'a, T> {
-    sums: &'a [T],
+struct WholeSums<'a, const D: usize> {
+    sums: &'a [PairSum<D>],
     drag: bool,
 }
 
-impl<const D: usize, T: AsRef<PairSum<D>> + Sync> GatheredForces<D> for WholeSums<'_, T> {
+impl<const D: usize> GatheredForces<D> for WholeSums<'_, D> {
     #[inline]
     fn pair_force(&self, i: usize) -> Vector<D> {
-        self.sums[i].as_ref().force
+        self.sums[i].force
     }
 
     #[inline]
     fn neighbour_mean_velocity(&self, i: usize) -> Option<Vector<D>> {
-        let sum = self.sums[i].as_ref();
+        let sum = &self.sums[i];
         (self.drag && sum.neighbours > 0).then(|| sum.velocity_sum / sum.neighbours as Real)
     }
 }
@@ -397,8 +397,6 @@ pub(crate) fn integrate<L: PairLaw, const D: usize>(
     let result = match &packed.sums {
         PairSums::Force(forces) => advance(&inputs, &ForcesOnly(forces), state),
         PairSums::Full(sums) => advance(&inputs, &WholeSums { sums, drag: model.drag }, state),
-        PairSums::ForceBounded(forces) => advance(&inputs, &ForcesOnly(forces), state),
-        PairSums::FullBounded(sums) => advance(&inputs, &WholeSums { sums, drag: model.drag }, state),
     };
     match result {
         Ok(()) => {

@@ -333,15 +333,15 @@ impl<const D: usize> CellGrid<D> {
     /// assert_eq!(grid.members(grid.linear(grid.cell_of(&permuted[0]))), &[0, 1]);
     /// ```
     pub fn reorder_spatially(&mut self, key: &[u64]) -> Vec<u32> {
-        for cell in 0..self.cell_start.len() - 1 {
-            let (start, end) = (self.cell_start[cell] as usize, self.cell_start[cell + 1] as usize);
-            self.members[start..end].sort_unstable_by_key(|&i| (key[i as usize], i));
-        }
-        // the permuted particles lie in cell order: particle k in the cell whose range holds k
-        for (cell, range) in self.cell_start.windows(2).enumerate() {
-            self.cell_of_particle[range[0] as usize..range[1] as usize].fill(cell as u32);
-        }
-        std::mem::replace(&mut self.members, (0..key.len() as u32).collect())
+        let cell_of = &self.cell_of_particle;
+        // a cell's members are a run of equal cells: the runs sort in parallel
+        self.members
+            .par_chunk_by_mut(|&a, &b| cell_of[a as usize] == cell_of[b as usize])
+            .for_each(|members| members.sort_unstable_by_key(|&i| (key[i as usize], i)));
+        // the permuted particle k is the particle members[k] was, in the same cell
+        let permuted_cells = self.members.par_iter().map(|&old| cell_of[old as usize]).collect();
+        self.cell_of_particle = permuted_cells;
+        std::mem::replace(&mut self.members, (0..key.len() as u32).into_par_iter().collect())
     }
 }
 

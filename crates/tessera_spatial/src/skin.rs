@@ -32,9 +32,9 @@ impl<const D: usize> SkinTracker<D> {
     /// Records the state a list was just built from.
     pub fn record(&mut self, positions: &[Vector<D>], radii: &[Real]) {
         self.positions.clear();
-        self.positions.extend_from_slice(positions);
+        self.positions.par_extend(positions.par_iter().copied());
         self.radii.clear();
-        self.radii.extend_from_slice(radii);
+        self.radii.par_extend(radii.par_iter().copied());
     }
 
     /// The positions and radii recorded at the last build.
