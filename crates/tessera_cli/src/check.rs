@@ -149,17 +149,17 @@ fn phase_mass_lines<const D: usize>(phases: &[PreparedPhase<D>]) -> Vec<String> 
 }
 
 /// Phase mass scales measured on the epithelium's compression to 40%
-/// (docs/accuracy.md, "The epithelium"), each against the next lighter.
+/// (docs/accuracy.md, "The epithelium"), each against the lightest, x10.
 const COMPRESSION_MASSES: [(f64, &str); 3] = [
     (
         100.0,
-        "on the epithelium compressed to 40%, against x30: wall force 4-69% off, the highest cell 9 um higher, the same buckle count, final positions 11 um apart (RMS; 6.9 um from x10's at 20%), for 1/2.5 of the steps; another seed moves the outcome more",
+        "on the epithelium compressed to 40%, against x10: wall force 2-37% off, the highest cell 10 um higher, the same buckle count, final positions 12 um apart (RMS), for 1/6.7 of the steps; another seed moves the outcome more",
     ),
     (
         30.0,
-        "on the epithelium compressed to 20%, against x10: wall force within 0-10%, the highest cell within 3.6 um, the same buckle count at other places, positions 2.6 um apart (RMS), for 1/2.6 of the steps",
+        "on the epithelium compressed to 40%, against x10: wall force within 0-10% to 30% strain and 22% below at 40%, the highest cell within 0.6 um, the same buckle count at other places, final positions 3.4 um apart (RMS), for 1/2.6 of the steps",
     ),
-    (10.0, "the lightest measured on the epithelium (the reference at 20%), 6.3 times the steps of x100"),
+    (10.0, "the lightest measured on the epithelium (the reference to 40%), 6.7 times the steps of x100"),
 ];
 
 /// Phase mass scales measured on the spread cell's 2000 s of spreading
@@ -244,7 +244,7 @@ mod tests {
         let bundled = report(&[]);
         let compression: Vec<&str> = bundled.lines().filter(|l| l.starts_with("masses x100 in compression")).collect();
         assert_eq!(compression.len(), 1, "{bundled}");
-        assert!(compression[0].contains("against x30"), "{bundled}");
+        assert!(compression[0].contains("against x10"), "{bundled}");
         let settling = report(&["protocol[1].mass_scale=100"]);
         assert!(settling.contains("masses x100 in phases without a compression: on the spread cell"), "{settling}");
         let odd = report(&["protocol[2].mass_scale=7", "protocol[3].mass_scale=7"]);
