@@ -35,25 +35,32 @@ def last_frame(run_dir):
     return dict(zip(ids.tolist(), points))
 
 
-def pareto_plot(path, points):
-    """points: (label, speed-up, largest error) of every run but the reference."""
+def pareto_plot(
+    path,
+    points,
+    xlabel="speed-up over the reference (wall time)",
+    ylabel="largest plate-force error (%)",
+    scale=100,
+):
+    """points: (label, speed-up, error) of every run but the reference; the
+    error is drawn times `scale` (100: a fraction drawn in percent)."""
     import matplotlib
 
     matplotlib.use("svg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    ax.scatter([p[1] for p in points], [100 * p[2] for p in points], color="tab:blue")
+    ax.scatter([p[1] for p in points], [scale * p[2] for p in points], color="tab:blue")
     # the front: no other run is both faster and more accurate; its runs are labelled
     front = [p for p in points if not any(q[1] >= p[1] and q[2] < p[2] for q in points if q is not p)]
     front.sort(key=lambda p: p[1])
-    ax.plot([f[1] for f in front], [100 * f[2] for f in front], color="tab:orange", label="Pareto front")
+    ax.plot([f[1] for f in front], [scale * f[2] for f in front], color="tab:orange", label="Pareto front")
     for label, speed, error in front:
-        ax.annotate(label, (speed, 100 * error), fontsize=7, xytext=(4, -10), textcoords="offset points")
+        ax.annotate(label, (speed, scale * error), fontsize=7, xytext=(4, -10), textcoords="offset points")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("speed-up over the reference (wall time)")
-    ax.set_ylabel("largest plate-force error (%)")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.tight_layout()

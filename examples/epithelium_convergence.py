@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """How far an epithelium compression moves with its numerical knobs.
 
-    python3 examples/epithelium_convergence.py REFERENCE_RUN RUN [RUN ...] [--time T] [--at STRAIN ...]
+    python3 examples/epithelium_convergence.py REFERENCE_RUN RUN [RUN ...] [--time T] [--plot FILE.svg] [--at STRAIN ...]
 
 Each RUN is a `tessera run` directory of the same epithelium scene with
 other masses or another time-step safety in its compression phases (the
@@ -20,6 +20,11 @@ grown layer). Prints one Markdown row per run, the reference first:
   particles both runs hold, by particle id, read from the last frame with
   VTK's reader (`pip install vtk`); n/a for a run of another seed, which
   grows another layer.
+
+With --plot, also draws each run's RMS position difference against its
+speed-up in steps over the reference (log-log, the Pareto front joined;
+runs of another seed left out), with matplotlib: steps, because the wall
+times of runs that share a machine carry its load.
 
 With --time T, every run is compared at the frame nearest to simulated
 time T s (frames are written every 5 s in the bundled scenes), its metrics
@@ -155,6 +160,11 @@ def main(argv):
         k = argv.index("--time")
         time = float(argv[k + 1])
         argv = argv[:k] + argv[k + 2 :]
+    plot = None
+    if "--plot" in argv:
+        k = argv.index("--plot")
+        plot = argv[k + 1]
+        argv = argv[:k] + argv[k + 2 :]
     runs = [describe(Path(a), time) for a in argv[1:]]
     if len(runs) < 1:
         sys.exit(__doc__)
@@ -166,6 +176,7 @@ def main(argv):
     header += ["RMS position difference (um)"]
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
+    points = []
     for r in runs:
         m = r["metrics"]
         row = [f"x{r['mass_scale']:g}", f"{r['safety']:g}" if r["safety"] else "-", str(r["seed"]), str(r["steps"])]
@@ -190,7 +201,12 @@ def main(argv):
             row.append(f"n/a (seed {r['seed']})")
         else:
             row.append(f"{rms * 1e6:.2f}")
+            points.append((f"x{r['mass_scale']:g}, safety {r['safety']:g}", ref["steps"] / r["steps"], rms))
         print("| " + " | ".join(row) + " |")
+    if plot:
+        from accuracy_table import pareto_plot
+
+        pareto_plot(plot, points, "speed-up over the reference (steps)", "RMS position difference (um)", 1e6)
 
 
 if __name__ == "__main__":
