@@ -163,6 +163,8 @@ def main(argv):
     plot = None
     if "--plot" in argv:
         k = argv.index("--plot")
+        if k + 1 >= len(argv):
+            sys.exit("--plot needs a file name (FILE.svg)")
         plot = argv[k + 1]
         argv = argv[:k] + argv[k + 2 :]
     runs = [describe(Path(a), time) for a in argv[1:]]
@@ -201,7 +203,9 @@ def main(argv):
             row.append(f"n/a (seed {r['seed']})")
         else:
             row.append(f"{rms * 1e6:.2f}")
-            points.append((f"x{r['mass_scale']:g}, safety {r['safety']:g}", ref["steps"] / r["steps"], rms))
+            if plot:
+                safety = f"safety {r['safety']:g}" if r["safety"] else "fixed step"
+                points.append((f"x{r['mass_scale']:g}, {safety}", ref["steps"] / r["steps"], rms))
         print("| " + " | ".join(row) + " |")
     if plot:
         from accuracy_table import pareto_plot

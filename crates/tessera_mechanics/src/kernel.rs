@@ -402,8 +402,10 @@ fn gather_into<L: PairLaw, const D: usize, S: Stored<D>, const DRAG: bool, const
         let mut values = Vec::new();
         gather::<L, D, Bounded<S>, DRAG, CONTACT, B>(law, table, p, list, sized(&mut values, p.len()), bound);
         let step = bound.bound(law, table, p, &values, |v| &v.contacts);
-        // the sums keep the buffer (collected in place) and the contacts' share of it is given back
-        *out = S::put(values.into_iter().map(|v| v.sums).collect());
+        // the sums are collected in place, and the contacts' share of the buffer is given back
+        let mut sums: Vec<S> = values.into_iter().map(|v| v.sums).collect();
+        sums.shrink_to_fit();
+        *out = S::put(sums);
         step
     } else {
         let mut values = S::take(std::mem::take(out));

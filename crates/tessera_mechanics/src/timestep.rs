@@ -239,9 +239,9 @@ pub fn name_stiffest_partner<L: PairLaw, const D: usize>(
 }
 
 /// [`configuration_critical_step`] without naming the partner (`partner` is
-/// `None`): for a caller that reads the step alone, as the re-check at a
-/// rebuild does until the step fails. [`crate::kernel::pair_forces_and_bound`]
-/// gives the same step, bit for bit, from the force pass.
+/// `None`), from a pass of its own over the pairs. The re-check at a rebuild
+/// takes the same step, bit for bit, from the force pass
+/// ([`crate::kernel::pair_forces_and_bound`]).
 pub fn configuration_bound<L: PairLaw, const D: usize>(
     law: &L,
     table: &InteractionTable<L>,

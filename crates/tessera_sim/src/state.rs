@@ -257,6 +257,8 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         world.resource_scope(|world, mut hood: bevy_ecs::world::Mut<Neighbourhood<D>>| {
             build_list(&packed, &mut hood, world.resource::<Model<L>>(), world.resource::<Settings>());
             hood.rebuilds = state.rebuilds;
+            // a checkpoint is taken between steps, where no bound is due
+            hood.bound_due = false;
         });
         for (slot, p) in state.particles.iter().enumerate() {
             packed.radius[slot] = p.radius;
