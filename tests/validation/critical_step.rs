@@ -188,3 +188,60 @@ fn adaptive_step_follows_the_contacts_with_the_skin_as_margin() {
         assert!(relative(adaptive / auto, longer) < 1e-12, "{} vs {longer}", adaptive / auto);
     }
 }
+
+/// The re-check at a rebuild stops a fixed step that the contacts outgrow.
+/// Six undamped Hertz particles close in on a seventh, all apart at first:
+/// the set-up estimate is then the pair estimate at the overlap cap (0.2 R,
+/// one contact). A particle with six contacts at overlap alpha has the
+/// Gershgorin bound 2 sqrt(m / (12 k(alpha))) against the pair's
+/// 2 sqrt(m / (2 k_cap)), so at 0.9 times the set-up estimate the bound falls
+/// below the step once k(alpha) > k_cap / (6 x 0.81), at alpha > cap / 23.6
+/// = 0.0085 R, far shallower than the cap. The ring starts with gaps of 0.1 R
+/// to the centre and would close in to some 0.05 R; its particles move a few
+/// hundredths of a radius a step, so the skin of a hundredth of a radius
+/// rebuilds the list every step or two of the approach. The halt names
+/// the time step, the centre and one of its partners, while every overlap
+/// is shallower than the cap, and leaves nothing non-finite.
+#[test]
+fn a_fixed_step_the_contacts_outgrow_halts_at_the_re_check() {
+    let a = kind("A", |k| {
+        k.attraction_stiffness = 0.0;
+        k.attraction_force = 0.0;
+        k.drag = 0.0;
+        k.medium_drag = 0.0;
+    });
+    let (r, m) = (a.radius, a.mass);
+    let kr = 4.0 / 3.0 / (2.0 * a.compliance());
+    // the speed whose kinetic energy is the Hertz energy 0.4 kr sqrt(R*) alpha^2.5 at 0.05 R
+    let v = (2.0 * 0.4 * kr * (0.5 * r).sqrt() * (0.05 * r).powf(2.5) / m).sqrt();
+    let flower = |step: TimeStep| {
+        let mut builder = SimBuilder::<2>::new()
+            .kinds(registry(vec![a.clone()]))
+            .interactions(InteractionSpec { pairs: Vec::new() }.with_pair("A", "A"))
+            .skin(0.01 * r)
+            .time_step(TimeStepPolicy { step, ..TimeStepPolicy::default() })
+            .threads(1);
+        builder.add_particle(ParticleSpec::new(KindId(0), Vector::zeros()));
+        for k in 0..6 {
+            let angle = k as f64 * std::f64::consts::PI / 3.0;
+            let out = Vector::<2>::new(angle.cos(), angle.sin());
+            builder.add_particle(ParticleSpec::new(KindId(0), out * (2.1 * r)).with_velocity(-out * v));
+        }
+        builder.build().unwrap()
+    };
+    let estimate = flower(TimeStep::Auto { safety: 1.0 }).dt();
+    let dt = 0.9 * estimate;
+    let mut sim = flower(TimeStep::Fixed { dt });
+    let Err(SimError::Unstable(e)) = sim.run_steps(100_000) else { panic!("the contacts outgrow the step") };
+    assert_eq!(e.quantity, InstabilityQuantity::TimeStep, "{e}");
+    assert_eq!(e.value, dt, "{e}");
+    assert!(e.limit < dt, "{e}");
+    assert_eq!(e.particle.0, 0, "the centre, with six contacts, sets the bound: {e}");
+    assert!(e.partner.is_some_and(|p| (1..=6).contains(&p.0)), "one of its partners: {e}");
+    let state = sim.particles();
+    assert!(state.iter().all(|p| p.position.iter().chain(p.velocity.iter()).all(|c| c.is_finite())));
+    let centre = state.iter().find(|p| p.id.0 == 0).unwrap().position;
+    let deepest =
+        state.iter().filter(|p| p.id.0 != 0).map(|p| 2.0 * r - (p.position - centre).norm()).fold(0.0, f64::max);
+    assert!(deepest > 0.0085 * r && deepest < 0.2 * r, "deepest overlap {} R", deepest / r);
+}
