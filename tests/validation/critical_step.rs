@@ -151,6 +151,16 @@ fn estimate_brackets_the_bisected_limit() {
     bisection::<3>();
 }
 
+/// A kind "A" of contacts alone: no attraction, no drag.
+fn undamped_hertz() -> KindParams {
+    kind("A", |k| {
+        k.attraction_stiffness = 0.0;
+        k.attraction_force = 0.0;
+        k.drag = 0.0;
+        k.medium_drag = 0.0;
+    })
+}
+
 /// The adaptive step: dt = safety x the configuration estimate with every
 /// listed overlap deepened by the skin. Two equal undamped Hertz particles
 /// overlapping by `alpha0`: each particle's Gershgorin bound is `2k/m`, so the
@@ -159,12 +169,7 @@ fn estimate_brackets_the_bisected_limit() {
 /// assumes, the adaptive step is longer by `((cap R) / (alpha0 + skin))^(1/4)`.
 #[test]
 fn adaptive_step_follows_the_contacts_with_the_skin_as_margin() {
-    let a = kind("A", |k| {
-        k.attraction_stiffness = 0.0;
-        k.attraction_force = 0.0;
-        k.drag = 0.0;
-        k.medium_drag = 0.0;
-    });
+    let a = undamped_hertz();
     let (r, m, skin) = (a.radius, a.mass, 0.01e-6);
     let pair = |alpha0: f64, step: TimeStep| {
         let mut builder = SimBuilder::<2>::new()
@@ -204,12 +209,7 @@ fn adaptive_step_follows_the_contacts_with_the_skin_as_margin() {
 /// is shallower than the cap, and leaves nothing non-finite.
 #[test]
 fn a_fixed_step_the_contacts_outgrow_halts_at_the_re_check() {
-    let a = kind("A", |k| {
-        k.attraction_stiffness = 0.0;
-        k.attraction_force = 0.0;
-        k.drag = 0.0;
-        k.medium_drag = 0.0;
-    });
+    let a = undamped_hertz();
     let (r, m) = (a.radius, a.mass);
     let kr = 4.0 / 3.0 / (2.0 * a.compliance());
     // the speed whose kinetic energy is the Hertz energy 0.4 kr sqrt(R*) alpha^2.5 at 0.05 R
