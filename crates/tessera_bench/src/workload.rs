@@ -170,6 +170,17 @@ impl PairLaw for WorkloadLaw {
         self.stiffness(c, alpha_max.max(0.0), r_star).max(c.attraction)
     }
 
+    /// In overlap, one root `sqrt(R_eff alpha)` serves the force and the stiffness.
+    #[inline]
+    fn force_and_max_stiffness(&self, c: &WorkloadCoefficients, alpha: Real, r_star: Real) -> (Real, Real) {
+        if alpha >= 0.0 {
+            let root = (r_star * alpha).sqrt();
+            (-c.hertz * root * alpha, (1.5 * c.hertz * root).max(c.attraction))
+        } else {
+            (self.force(c, alpha, r_star), self.max_stiffness(c, alpha, r_star))
+        }
+    }
+
     fn potential(&self, c: &WorkloadCoefficients, alpha: Real, r_star: Real) -> Real {
         if alpha >= 0.0 {
             0.4 * c.hertz * r_star.sqrt() * alpha.powf(2.5)
@@ -324,5 +335,23 @@ mod tests {
         // gap 1: attraction K_A * 1
         assert!((law.force(&c, -1.0, 0.07) - 0.001).abs() < 1e-15);
         assert_eq!(law.force(&c, -2.01, 0.07), 0.0);
+    }
+
+    #[test]
+    fn the_fused_force_and_stiffness_are_each_to_the_bit() {
+        // the re-check's bound relies on it (kernel::pair_forces_and_bound)
+        for workload in [Workload::HertzShort, Workload::LongAttraction] {
+            let law = workload.law();
+            let r0 = kinds().get(tessera::core::KindId(0)).clone();
+            let c = law.mix(&r0, &r0, true).unwrap();
+            for alpha in [-2.5, -1.0, -1e-9, 0.0, 1e-12, 1e-3, 0.013, 0.05, 0.3] {
+                for r_star in [0.07, 0.1, 0.13] {
+                    let (f, k) = law.force_and_max_stiffness(&c, alpha, r_star);
+                    assert_eq!(f.to_bits(), law.force(&c, alpha, r_star).to_bits(), "{workload:?} force at {alpha}");
+                    let k_alone = law.max_stiffness(&c, alpha, r_star);
+                    assert_eq!(k.to_bits(), k_alone.to_bits(), "{workload:?} stiffness at {alpha}");
+                }
+            }
+        }
     }
 }

@@ -14,7 +14,9 @@
 //! one set of coefficients reads no partner's kind or cell, and in a periodic
 //! box only the rows near a face take periodic images.
 
-use std::ops::Range;
+use std::{any::Any, fmt, ops::Range};
+
+use rayon::prelude::*;
 
 use tessera_core::{Boundary, Real, Vector, boundary::near_image};
 use tessera_spatial::{Absorb, VerletList, Window, for_each_pair};
@@ -22,7 +24,9 @@ use tessera_spatial::{Absorb, VerletList, Window, for_each_pair};
 use crate::{
     InteractionTable, PairLaw, Relation,
     law::equivalent_radius,
-    timestep::{BoundTerms, Contacts, CriticalStep, Dynamics, NoBound, PairShares, SceneExtent},
+    timestep::{
+        BoundTerms, ContactSums, Contacts, CriticalStep, Dynamics, NoBound, PairShares, SceneExtent, Share, Stiffnesses,
+    },
 };
 
 /// Read-only view of the packed particle buffers (all of one length).
@@ -101,16 +105,16 @@ impl<const D: usize> Absorb for PairForce<D> {
     }
 }
 
-/// A particle's sums `S` of a force pass that also gathers its contacts for
-/// the configuration bound of the critical step (the pass after a rebuild,
-/// [`pair_forces_and_bound`]).
+/// A particle's sums `S` of a force pass that also gathers its contacts `C`
+/// for the configuration bound of the critical step (the pass after a
+/// rebuild, [`pair_forces_and_bound`]).
 #[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct Bounded<S> {
+pub(crate) struct Bounded<S, C> {
     sums: S,
-    contacts: Contacts,
+    contacts: C,
 }
 
-impl<S: Absorb> Absorb for Bounded<S> {
+impl<S: Absorb, C: ContactSums> Absorb for Bounded<S, C> {
     fn absorb(&mut self, other: &Self) {
         self.sums.absorb(&other.sums);
         self.contacts.absorb(&other.contacts);
@@ -181,7 +185,7 @@ impl<const D: usize> PairSums<D> {
 /// How the sums of one kind are kept in [`PairSums`]: taken out for a pass
 /// (an empty buffer when the last pass kept the other kind, whose buffer is
 /// dropped first) and put back.
-pub(crate) trait Stored<const D: usize>: Gather<D> {
+pub(crate) trait Stored<const D: usize>: Gather<D> + 'static {
     fn take(sums: PairSums<D>) -> Vec<Self>;
     fn put(values: Vec<Self>) -> PairSums<D>;
 }
@@ -223,14 +227,13 @@ pub(crate) trait Gather<const D: usize>: Absorb + Clone + Default + Send + Sync 
     /// The whole sum, where the drag and contact sums are gathered.
     fn full_mut(&mut self) -> Option<&mut PairSum<D>>;
 
-    /// The contacts of the configuration bound, where they are gathered.
+    /// Adds one contact's share of the configuration bound, where the
+    /// contacts are gathered.
     #[inline]
-    fn contacts_mut(&mut self) -> Option<&mut Contacts> {
-        None
-    }
+    fn add_share(&mut self, _share: Share) {}
 }
 
-impl<const D: usize, S: Gather<D>> Gather<D> for Bounded<S> {
+impl<const D: usize, S: Gather<D>, C: ContactSums> Gather<D> for Bounded<S, C> {
     #[inline]
     fn add_side<const DRAG: bool, const CONTACT: bool>(
         &mut self,
@@ -253,8 +256,8 @@ impl<const D: usize, S: Gather<D>> Gather<D> for Bounded<S> {
     }
 
     #[inline]
-    fn contacts_mut(&mut self) -> Option<&mut Contacts> {
-        Some(&mut self.contacts)
+    fn add_share(&mut self, share: Share) {
+        self.contacts.add(share);
     }
 }
 
@@ -344,24 +347,59 @@ pub fn pair_forces<L: PairLaw, const D: usize>(
     list: &VerletList,
     out: &mut PairSums<D>,
 ) {
-    pass(model, p, list, out, &NoBound);
+    pass(model, p, list, out, None, &NoBound);
+}
+
+/// The buffer a force pass that also bounds the critical step gathers
+/// into ([`pair_forces_and_bound`]: each particle's sums with its contacts),
+/// kept from one such pass to the next. A rebuild every few steps then
+/// takes no fresh memory: on two threads, the first touch of a fresh
+/// buffer's pages cost more than the pass's own arithmetic. It holds 32
+/// bytes a particle beside the sums in 2D without relative drag.
+///
+/// ```
+/// use tessera_mechanics::kernel::BoundScratch;
+/// let scratch = BoundScratch::default();
+/// assert_eq!(format!("{scratch:?}"), "BoundScratch { held: false }");
+/// ```
+#[derive(Default)]
+pub struct BoundScratch(Option<Box<dyn Any + Send + Sync>>);
+
+impl BoundScratch {
+    /// The buffer of the last pass, if it was of this type; an empty one otherwise.
+    fn take<T: 'static>(&mut self) -> Vec<T> {
+        self.0.take().and_then(|held| held.downcast::<Vec<T>>().ok()).map_or_else(Vec::new, |held| *held)
+    }
+
+    fn keep<T: Send + Sync + 'static>(&mut self, values: Vec<T>) {
+        self.0 = Some(Box::new(values));
+    }
+}
+
+impl fmt::Debug for BoundScratch {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("BoundScratch").field("held", &self.0.is_some()).finish()
+    }
 }
 
 /// [`pair_forces`], and from the same pass the configuration bound of the
 /// critical step ([`crate::timestep::configuration_bound`], to the bit):
 /// each pair's tangent stiffness is taken where its separation already is,
-/// so the re-check after a rebuild costs no pass of its own.
+/// so the re-check after a rebuild costs no pass of its own. The pass
+/// gathers into `scratch`, and keeps it for the next.
 #[allow(clippy::too_many_arguments)]
 pub fn pair_forces_and_bound<L: PairLaw, const D: usize>(
     model: &ForceModel<L>,
     p: &PackedParticles<D>,
     list: &VerletList,
     out: &mut PairSums<D>,
+    scratch: &mut BoundScratch,
     dynamics: Dynamics,
     scene: &SceneExtent<D>,
     t: Real,
 ) -> CriticalStep {
-    pass(model, p, list, out, &BoundTerms::new(dynamics, scene, t)).unwrap_or_else(CriticalStep::unconstrained)
+    let terms = BoundTerms::new(dynamics, scene, t);
+    pass(model, p, list, out, Some(scratch), &terms).unwrap_or_else(CriticalStep::unconstrained)
 }
 
 /// The force pass with the bound's shares `bound` gathers: one monomorphised
@@ -371,47 +409,89 @@ fn pass<L: PairLaw, const D: usize, B: PairShares<L, D>>(
     p: &PackedParticles<D>,
     list: &VerletList,
     out: &mut PairSums<D>,
+    scratch: Option<&mut BoundScratch>,
     bound: &B,
 ) -> Option<CriticalStep> {
     let (law, table) = (model.law, model.table);
+    let pass = Pass { law, table, p, list, out, bound };
     if !(model.drag || model.contact) {
-        gather_into::<L, D, PairForce<D>, false, false, B>(law, table, p, list, out, bound)
+        pass.gather_into::<PairForce<D>, false, false>(scratch)
     } else if !model.drag {
         // contact magnitudes alone
-        gather_into::<L, D, PairSum<D>, false, true, B>(law, table, p, list, out, bound)
+        pass.gather_into::<PairSum<D>, false, true>(scratch)
     } else if model.contact {
-        gather_into::<L, D, PairSum<D>, true, true, B>(law, table, p, list, out, bound)
+        pass.gather_into::<PairSum<D>, true, true>(scratch)
     } else {
-        gather_into::<L, D, PairSum<D>, true, false, B>(law, table, p, list, out, bound)
+        pass.gather_into::<PairSum<D>, true, false>(scratch)
     }
 }
 
-/// One pass into sums of kind `S`, kept in `out`, and around each the
-/// contacts of the bound where `bound` gathers them (then the bound).
-fn gather_into<L: PairLaw, const D: usize, S: Stored<D>, const DRAG: bool, const CONTACT: bool, B: PairShares<L, D>>(
-    law: &L,
-    table: &InteractionTable<L>,
-    p: &PackedParticles<D>,
-    list: &VerletList,
-    out: &mut PairSums<D>,
-    bound: &B,
-) -> Option<CriticalStep> {
-    if B::GATHERS {
-        // the last pass's sums go first: this pass holds its own, with the contacts
-        *out = PairSums::default();
-        let mut values = Vec::new();
-        gather::<L, D, Bounded<S>, DRAG, CONTACT, B>(law, table, p, list, sized(&mut values, p.len()), bound);
-        let step = bound.bound(law, table, p, &values, |v| &v.contacts);
-        // the sums are collected in place, and the contacts' share of the buffer is given back
-        let mut sums: Vec<S> = values.into_iter().map(|v| v.sums).collect();
-        sums.shrink_to_fit();
-        *out = S::put(sums);
+/// What one force pass reads and where it writes.
+struct Pass<'a, 'p, L: PairLaw, const D: usize, B> {
+    law: &'a L,
+    table: &'a InteractionTable<L>,
+    p: &'a PackedParticles<'p, D>,
+    list: &'a VerletList,
+    out: &'a mut PairSums<D>,
+    bound: &'a B,
+}
+
+impl<L: PairLaw, const D: usize, B: PairShares<L, D>> Pass<'_, '_, L, D, B> {
+    /// One pass into sums of kind `S`, kept in `out`, and beside each the
+    /// contacts of the bound where `bound` gathers them (then the bound):
+    /// all of them, or the stiffness sums alone where the bound reads no
+    /// more ([`Stiffnesses`]).
+    fn gather_into<S: Stored<D>, const DRAG: bool, const CONTACT: bool>(
+        self,
+        scratch: Option<&mut BoundScratch>,
+    ) -> Option<CriticalStep> {
+        match scratch {
+            Some(scratch) if B::GATHERS => {
+                if self.bound.reads_drag_terms() {
+                    self.bounded::<S, Contacts, DRAG, CONTACT>(scratch)
+                } else {
+                    self.bounded::<S, Stiffnesses, DRAG, CONTACT>(scratch)
+                }
+            }
+            _ => {
+                let mut values = S::take(std::mem::take(self.out));
+                gather::<L, D, S, DRAG, CONTACT, B>(
+                    self.law,
+                    self.table,
+                    self.p,
+                    self.list,
+                    sized(&mut values, self.p.len()),
+                    self.bound,
+                );
+                *self.out = S::put(values);
+                None
+            }
+        }
+    }
+
+    /// The pass into `scratch`'s sums and contacts `C`, then the bound from
+    /// the contacts and the sums copied out into `out`.
+    fn bounded<S: Stored<D>, C: ContactSums, const DRAG: bool, const CONTACT: bool>(
+        self,
+        scratch: &mut BoundScratch,
+    ) -> Option<CriticalStep> {
+        let (law, table, p) = (self.law, self.table, self.p);
+        let mut values: Vec<Bounded<S, C>> = scratch.take();
+        gather::<L, D, Bounded<S, C>, DRAG, CONTACT, B>(
+            law,
+            table,
+            p,
+            self.list,
+            sized(&mut values, p.len()),
+            self.bound,
+        );
+        let step = self.bound.bound(law, table, p, &values, |v| v.contacts.contacts());
+        let mut sums = S::take(std::mem::take(self.out));
+        sums.clear();
+        sums.par_extend(values.par_iter().map(|v| v.sums.clone()));
+        *self.out = S::put(sums);
+        scratch.keep(values);
         step
-    } else {
-        let mut values = S::take(std::mem::take(out));
-        gather::<L, D, S, DRAG, CONTACT, B>(law, table, p, list, sized(&mut values, p.len()), bound);
-        *out = S::put(values);
-        None
     }
 }
 
@@ -451,11 +531,21 @@ fn forward_passes<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, co
     rows: Range<usize>,
     window: &mut Window<S>,
 ) {
-    for i in rows {
-        if list.crosses_face(i) {
-            forward_pass::<L, D, S, DRAG, CONTACT, true>(law, coefficients, bound, p, list, i, window)
-        } else {
-            forward_pass::<L, D, S, DRAG, CONTACT, false>(law, coefficients, bound, p, list, i, window)
+    if bound.at_force() {
+        for i in rows {
+            if list.crosses_face(i) {
+                forward_pass::<L, D, S, DRAG, CONTACT, true, true>(law, coefficients, bound, p, list, i, window)
+            } else {
+                forward_pass::<L, D, S, DRAG, CONTACT, false, true>(law, coefficients, bound, p, list, i, window)
+            }
+        }
+    } else {
+        for i in rows {
+            if list.crosses_face(i) {
+                forward_pass::<L, D, S, DRAG, CONTACT, true, false>(law, coefficients, bound, p, list, i, window)
+            } else {
+                forward_pass::<L, D, S, DRAG, CONTACT, false, false>(law, coefficients, bound, p, list, i, window)
+            }
         }
     }
 }
@@ -501,9 +591,19 @@ impl<C> PairCoefficients<C> for Uniform<'_, C> {
 /// (eqs 1 and 9, equal and opposite where the two directions share their
 /// coefficients), and the drag neighbourhood of eqs 8 and 11 to each side
 /// whose influence range the pair is within; and where `bound` gathers
-/// them, each side's share of the configuration bound.
+/// them, each side's share of the configuration bound: from the force's own
+/// evaluation of the pair where `AT_FORCE` ([`PairShares::at_force`]),
+/// before the range test otherwise.
 #[inline]
-fn forward_pass<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, const CONTACT: bool, const IMAGE: bool>(
+fn forward_pass<
+    L: PairLaw,
+    const D: usize,
+    S: Gather<D>,
+    const DRAG: bool,
+    const CONTACT: bool,
+    const IMAGE: bool,
+    const AT_FORCE: bool,
+>(
     law: &L,
     coefficients: &impl PairCoefficients<L::Coefficients>,
     bound: &impl PairShares<L, D>,
@@ -532,15 +632,13 @@ fn forward_pass<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, cons
         let reach_ij = contact + law.range(c_ij);
         let reach_ji = if mirrored { reach_ij } else { contact + law.range(c_ji) };
         let r2 = d.norm_squared();
-        // the bound counts a pair its margin brings in range, so before the range test
-        let [bound_i, bound_j] = bound.shares(law, (c_ij, c_ji, mirrored), p, i, j, r2);
-        if let (Some(share), Some(contacts)) = (bound_i, mine.contacts_mut()) {
-            contacts.add(share);
-        }
-        if let Some(share) = bound_j
-            && let Some(contacts) = window.at(j).contacts_mut()
-        {
-            contacts.add(share);
+        if !AT_FORCE {
+            // the bound counts a pair its margin brings in range, so before the range test
+            let [bound_i, bound_j] = bound.shares(law, (c_ij, c_ji, mirrored), p, i, j, r2);
+            add_share(&mut mine, bound_i);
+            if bound_j.is_some() {
+                add_share(window.at(j), bound_j);
+            }
         }
         let (to_i, to_j) = (r2 <= reach_ij * reach_ij, r2 <= reach_ji * reach_ji);
         if !(to_i || to_j) {
@@ -553,28 +651,57 @@ fn forward_pass<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, cons
         } else {
             (contact, direction(d, p.id[i], p.id[j]).0, 1.0)
         };
-        let force = |c: &L::Coefficients| {
-            let r_star = if alpha >= 0.0 || law.radius_beyond_contact(c) { equivalent_radius(ri, rj) } else { 0.0 };
-            law.force(c, alpha, r_star)
+        // the force of one direction and, where the bound is taken here, its
+        // tangent stiffness (with the equivalent radius the bound always reads)
+        let evaluate = |c: &L::Coefficients| {
+            let in_contact = alpha >= 0.0 || law.radius_beyond_contact(c);
+            if !AT_FORCE {
+                let r_star = if in_contact { equivalent_radius(ri, rj) } else { 0.0 };
+                return (law.force(c, alpha, r_star), 0.0);
+            }
+            let r_star = equivalent_radius(ri, rj);
+            if in_contact {
+                law.force_and_max_stiffness(c, alpha, r_star)
+            } else {
+                (law.force(c, alpha, 0.0), law.max_stiffness(c, alpha, r_star))
+            }
         };
         if mirrored {
             // one evaluation, equal and opposite (to_i == to_j here)
-            let f = force(c_ij);
+            let (f, k) = evaluate(c_ij);
             let push = axis * (f * scale);
             mine.add_side::<DRAG, CONTACT>(push, f, alpha, &p.velocity[j]);
             window.at(j).add_side::<DRAG, CONTACT>(-push, f, alpha, &p.velocity[i]);
+            if AT_FORCE {
+                add_share(&mut mine, bound.share(p, i, j, k));
+                add_share(window.at(j), bound.share(p, j, i, k));
+            }
             continue;
         }
         if to_i {
-            let f = force(c_ij);
+            let (f, k) = evaluate(c_ij);
             mine.add_side::<DRAG, CONTACT>(axis * (f * scale), f, alpha, &p.velocity[j]);
+            if AT_FORCE {
+                add_share(&mut mine, bound.share(p, i, j, k));
+            }
         }
         if to_j {
-            let f = force(c_ji);
+            let (f, k) = evaluate(c_ji);
             window.at(j).add_side::<DRAG, CONTACT>(-(axis * (f * scale)), f, alpha, &p.velocity[i]);
+            if AT_FORCE {
+                add_share(window.at(j), bound.share(p, j, i, k));
+            }
         }
     }
     window.at(i).absorb(&mine);
+}
+
+/// Adds a side's share of the bound to its contacts, where it has one.
+#[inline(always)]
+fn add_share<const D: usize, S: Gather<D>>(to: &mut S, share: Option<Share>) {
+    if let Some(share) = share {
+        to.add_share(share);
+    }
 }
 
 /// The relative drag of eq 11, `D_I = -beta_I (v_I - mean of v_J)`, from a gathered
@@ -641,7 +768,7 @@ mod tests {
         for_each_pair(&list, &mut general, |rows, window| {
             for i in rows {
                 let general = Lookup(&table);
-                forward_pass::<PaperLaw, 2, PairSum<2>, true, true, true>(
+                forward_pass::<PaperLaw, 2, PairSum<2>, true, true, true, false>(
                     &law, &general, &NoBound, &p, &list, i, window,
                 )
             }
@@ -664,7 +791,9 @@ mod tests {
     /// The bound the force pass gathers is the bound of the re-check's own
     /// pass, to the bit, and its forces are the force pass's: for one kind
     /// and for two (coefficients looked up), with and without the margin of
-    /// an adaptive step, whatever the pass gathers beside the force.
+    /// an adaptive step, whatever the pass gathers beside the force, with
+    /// and without relative drag (all the contact sums, or the stiffness
+    /// sums alone), inertial and overdamped, through one kept scratch.
     #[test]
     fn the_bound_of_the_force_pass_is_the_bound_of_its_own_pass() {
         use crate::timestep::{KindInertia, configuration_bound};
@@ -675,22 +804,27 @@ mod tests {
         let (v, r) = (vec![Vector::<2>::zeros(); n], vec![radius; n]);
         let cell = vec![CellId::NONE_PACKED; n];
         let id: Vec<u64> = (0..n as u64).collect();
-        for (names, kind) in [(vec!["C"], vec![0u16; n]), (vec!["C", "N"], (0..n).map(|i| (i % 2) as u16).collect())] {
+        let mut scratch = BoundScratch::default();
+        let kinds_of = [(vec!["C"], vec![0u16; n]), (vec!["C", "N"], (0..n).map(|i| (i % 2) as u16).collect())];
+        let motions = [Dynamics::Inertial, Dynamics::Overdamped].into_iter().flat_map(|d| [(d, 0.5), (d, 0.0)]);
+        for ((names, kind), (dynamics, relative)) in kinds_of.iter().flat_map(|k| motions.clone().map(move |m| (k, m)))
+        {
             let mut kinds = KindRegistry::empty();
             let mut inertia = Vec::new();
-            for name in &names {
+            for name in names {
                 let k = paper.get(paper.id(name).unwrap()).clone();
-                inertia.push(KindInertia { mass: k.mass, drag: 0.5 * k.mass, medium_drag: 2.0 * k.mass });
+                inertia.push(KindInertia { mass: k.mass, drag: relative * k.mass, medium_drag: 2.0 * k.mass });
                 kinds.register(k).unwrap();
             }
-            let table = InteractionTable::build(&law, &kinds, &InteractionSpec::all_pairs(&names)).unwrap();
+            let table = InteractionTable::build(&law, &kinds, &InteractionSpec::all_pairs(names)).unwrap();
             assert_eq!(table.uniform().is_some(), names.len() == 1);
             let reach = 2.0 * radius + table.max_range();
             let skin = 0.3 * radius;
             let list = VerletList::build_in(&x, reach, skin, &boundary, |_, _| Some(reach));
-            let p =
-                PackedParticles { position: &x, velocity: &v, radius: &r, kind: &kind, cell: &cell, id: &id, boundary };
-            for (margin, drag, contact) in [(0.0, false, false), (skin, true, true), (skin, false, true)] {
+            let p = PackedParticles { position: &x, velocity: &v, radius: &r, kind, cell: &cell, id: &id, boundary };
+            for (margin, drag, contact) in
+                [(0.0, false, false), (0.0, true, true), (skin, true, true), (skin, false, true)]
+            {
                 let scene = SceneExtent {
                     max_radius: &[],
                     inertia: &inertia,
@@ -699,11 +833,13 @@ mod tests {
                     overlap_margin: margin,
                 };
                 let model = ForceModel { law: &law, table: &table, beta: &[0.5, 0.5], drag, contact };
-                let own = configuration_bound(&law, &table, Dynamics::Inertial, &p, &list, &scene, 0.0);
+                let own = configuration_bound(&law, &table, dynamics, &p, &list, &scene, 0.0);
                 let (mut alone, mut bounded) = (PairSums::default(), PairSums::default());
                 pair_forces(&model, &p, &list, &mut alone);
-                let fused = pair_forces_and_bound(&model, &p, &list, &mut bounded, Dynamics::Inertial, &scene, 0.0);
-                let case = format!("kinds {names:?}, margin {margin}, drag {drag}, contact {contact}");
+                let fused = pair_forces_and_bound(&model, &p, &list, &mut bounded, &mut scratch, dynamics, &scene, 0.0);
+                let case = format!(
+                    "kinds {names:?}, {dynamics:?}, relative drag {relative}, margin {margin}, drag {drag}, contact {contact}"
+                );
                 assert!(own.dt.is_finite() && own.dt > 0.0, "{case}: a bound");
                 assert_eq!(fused.dt.to_bits(), own.dt.to_bits(), "{case}");
                 assert_eq!(fused.source, own.source, "{case}");

@@ -51,6 +51,16 @@ pub trait PairLaw: Clone + fmt::Debug + Send + Sync + 'static {
     /// Largest tangent stiffness over `[-range, alpha_max]`, N/m (for the critical step).
     fn max_stiffness(&self, c: &Self::Coefficients, alpha_max: Real, r_star: Real) -> Real;
 
+    /// [`Self::force`] and [`Self::max_stiffness`] at one `alpha` and
+    /// `r_star`, each to the bit: what the force pass after a rebuild takes
+    /// of a pair for the re-check of the critical step. A law whose two
+    /// share a term (a square root of the overlap) overrides it to evaluate
+    /// that term once.
+    #[inline]
+    fn force_and_max_stiffness(&self, c: &Self::Coefficients, alpha: Real, r_star: Real) -> (Real, Real) {
+        (self.force(c, alpha, r_star), self.max_stiffness(c, alpha, r_star))
+    }
+
     /// Pair potential U with `F = -dU/dalpha`, U(0) = 0 and U constant beyond the range, J.
     fn potential(&self, c: &Self::Coefficients, alpha: Real, r_star: Real) -> Real;
 }

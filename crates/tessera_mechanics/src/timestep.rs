@@ -261,7 +261,7 @@ pub fn configuration_bound<L: PairLaw, const D: usize>(
             range.for_each(|i| pair_contacts(law, &Lookup(table), &terms, p, list, i, window))
         }),
     }
-    bound_of_contacts(law, table, dynamics, p, scene, t, &rows, |row| row)
+    bound_of_contacts(law, table, dynamics, p, scene, t, &rows, |row| *row)
 }
 
 /// The bound of [`configuration_bound`] from each particle's gathered
@@ -275,14 +275,14 @@ pub(crate) fn bound_of_contacts<L: PairLaw, const D: usize, R: Sync>(
     scene: &SceneExtent<D>,
     t: Real,
     rows: &[R],
-    contacts: impl Fn(&R) -> &Contacts + Sync,
+    contacts: impl Fn(&R) -> Contacts + Sync,
 ) -> CriticalStep {
     let per_chunk: Vec<CriticalStep> = rows
         .par_chunks(CHUNK)
         .enumerate()
         .map(|(chunk, rows)| {
             rows.iter().enumerate().fold(CriticalStep::unconstrained(), |best, (k, row)| {
-                best.min(particle_critical_step(law, table, dynamics, p, scene, t, chunk * CHUNK + k, contacts(row)))
+                best.min(particle_critical_step(law, table, dynamics, p, scene, t, chunk * CHUNK + k, &contacts(row)))
             })
         })
         .collect();
@@ -329,6 +329,61 @@ impl Absorb for Contacts {
     }
 }
 
+/// One particle's contacts as a force pass gathers them for the bound: all
+/// of [`Contacts`], or only what the bound reads of them ([`Stiffnesses`]).
+pub(crate) trait ContactSums: Absorb + Clone + Copy + Default + Send + Sync + 'static {
+    /// Adds one contact's [`Share`].
+    fn add(&mut self, share: Share);
+
+    /// The sums as [`Contacts`] (those not gathered zero).
+    fn contacts(&self) -> Contacts;
+}
+
+impl ContactSums for Contacts {
+    #[inline]
+    fn add(&mut self, share: Share) {
+        Contacts::add(self, share);
+    }
+
+    #[inline]
+    fn contacts(&self) -> Contacts {
+        *self
+    }
+}
+
+/// The two stiffness sums of [`Contacts`] alone, half its bytes: all the
+/// bound reads where no mobile kind has relative drag. The contact count
+/// and the coupling sum enter only through the relative drag (its damping
+/// rate, and whether it acts at all), which is then zero whatever they are;
+/// the bound is the same to the bit.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Stiffnesses {
+    stiffness: Real,
+    coupled_stiffness: Real,
+}
+
+impl Absorb for Stiffnesses {
+    fn absorb(&mut self, other: &Self) {
+        self.stiffness += other.stiffness;
+        self.coupled_stiffness += other.coupled_stiffness;
+    }
+}
+
+impl ContactSums for Stiffnesses {
+    #[inline]
+    fn add(&mut self, (k, coupling): Share) {
+        self.stiffness += k;
+        if let Some(c) = coupling {
+            self.coupled_stiffness += k * c;
+        }
+    }
+
+    #[inline]
+    fn contacts(&self) -> Contacts {
+        Contacts { stiffness: self.stiffness, coupled_stiffness: self.coupled_stiffness, ..Contacts::default() }
+    }
+}
+
 /// What one side of a pair adds to its particle's [`Contacts`]: the tangent
 /// stiffness, and the coupling to the partner where the partner is mobile.
 pub(crate) type Share = (Real, Option<Real>);
@@ -355,6 +410,29 @@ pub(crate) trait PairShares<L: PairLaw, const D: usize>: Sync {
         [None, None]
     }
 
+    /// Whether the shares are taken where the force pass evaluates each pair
+    /// in range ([`Self::share`]) rather than before its range test
+    /// ([`Self::shares`]): where no margin deepens the overlaps, the bound's
+    /// pairs, overlaps and equivalent radii are the force's.
+    #[inline(always)]
+    fn at_force(&self) -> bool {
+        false
+    }
+
+    /// The share to particle `me` of a pair with `other` in range, of
+    /// tangent stiffness `k` (none where `me` is fixed or nothing is gathered).
+    #[inline(always)]
+    fn share(&self, _p: &PackedParticles<D>, _me: usize, _other: usize, _k: Real) -> Option<Share> {
+        None
+    }
+
+    /// Whether the bound reads each particle's contact count and coupling
+    /// sum (some mobile kind has relative drag); where it does not, a pass
+    /// gathers [`Stiffnesses`] alone.
+    fn reads_drag_terms(&self) -> bool {
+        false
+    }
+
     /// The bound from the gathered `rows` (each read by `contacts`); `None`
     /// where nothing was gathered.
     fn bound<R: Sync>(
@@ -363,7 +441,7 @@ pub(crate) trait PairShares<L: PairLaw, const D: usize>: Sync {
         _table: &InteractionTable<L>,
         _p: &PackedParticles<D>,
         _rows: &[R],
-        _contacts: impl Fn(&R) -> &Contacts + Sync,
+        _contacts: impl Fn(&R) -> Contacts + Sync,
     ) -> Option<CriticalStep> {
         None
     }
@@ -394,6 +472,13 @@ impl<'a, const D: usize> BoundTerms<'a, D> {
             .collect();
         Self { dynamics, scene, t, couplings }
     }
+
+    /// The coupling of `me` to `other` (see [`Contacts`]).
+    #[inline(always)]
+    fn coupling(&self, p: &PackedParticles<D>, me: usize, other: usize) -> Option<Real> {
+        let kinds = self.scene.inertia.len();
+        self.couplings[p.kind[me] as usize * kinds + p.kind[other] as usize]
+    }
 }
 
 impl<L: PairLaw, const D: usize> PairShares<L, D> for BoundTerms<'_, D> {
@@ -405,9 +490,13 @@ impl<L: PairLaw, const D: usize> PairShares<L, D> for BoundTerms<'_, D> {
         table: &InteractionTable<L>,
         p: &PackedParticles<D>,
         rows: &[R],
-        contacts: impl Fn(&R) -> &Contacts + Sync,
+        contacts: impl Fn(&R) -> Contacts + Sync,
     ) -> Option<CriticalStep> {
         Some(bound_of_contacts(law, table, self.dynamics, p, self.scene, self.t, rows, contacts))
+    }
+
+    fn reads_drag_terms(&self) -> bool {
+        self.scene.inertia.iter().any(|k| k.mobile() && k.drag != 0.0)
     }
 
     #[inline(always)]
@@ -420,10 +509,18 @@ impl<L: PairLaw, const D: usize> PairShares<L, D> for BoundTerms<'_, D> {
         j: usize,
         r2: Real,
     ) -> [Option<Share>; 2] {
-        let kinds = self.scene.inertia.len();
-        let (ki, kj) = (p.kind[i] as usize, p.kind[j] as usize);
         let (k_ij, k_ji) = pair_stiffness(law, pair, p, self.scene, i, j, r2);
-        [k_ij.map(|k| (k, self.couplings[ki * kinds + kj])), k_ji.map(|k| (k, self.couplings[kj * kinds + ki]))]
+        [k_ij.map(|k| (k, self.coupling(p, i, j))), k_ji.map(|k| (k, self.coupling(p, j, i)))]
+    }
+
+    #[inline(always)]
+    fn at_force(&self) -> bool {
+        self.scene.overlap_margin == 0.0
+    }
+
+    #[inline(always)]
+    fn share(&self, p: &PackedParticles<D>, me: usize, other: usize, k: Real) -> Option<Share> {
+        self.scene.inertia[p.kind[me] as usize].mobile().then(|| (k, self.coupling(p, me, other)))
     }
 }
 

@@ -10,6 +10,7 @@ use tessera_core::{Boundary, InstabilityError, KindRegistry, Real, Vector};
 use tessera_integrate::{Guard, Integrator, KindMotion};
 use tessera_mechanics::{
     InteractionTable, PackedParticles, PairLaw, PairSums, Wall, WallReaction,
+    kernel::BoundScratch,
     timestep::{Dynamics, KindInertia},
 };
 use tessera_spatial::{SkinTracker, VerletList};
@@ -140,6 +141,9 @@ pub struct Packed<const D: usize> {
     pub external: Vec<Vector<D>>,
     /// Gathered pair sums of the last force pass.
     pub sums: PairSums<D>,
+    /// What the force pass after a rebuild gathers into for the critical
+    /// step's bound, kept for the next (no fresh memory at a rebuild).
+    pub bound_scratch: BoundScratch,
     /// Total force at the last step, N.
     pub total_force: Vec<Vector<D>>,
     /// Drag part of the total force, N.

@@ -302,11 +302,20 @@ pub(crate) fn forces<L: PairLaw, const D: usize>(
     };
     let packed = &mut *packed;
     let mut sums = std::mem::take(&mut packed.sums);
+    let mut scratch = std::mem::take(&mut packed.bound_scratch);
     let view = packed.view();
     if std::mem::take(&mut hood.bound_due) {
         let scene = scene_extent(&model, &settings, &walls);
-        let mut critical =
-            kernel::pair_forces_and_bound(&fm, &view, &hood.list, &mut sums, settings.dynamics(), &scene, clock.time);
+        let mut critical = kernel::pair_forces_and_bound(
+            &fm,
+            &view,
+            &hood.list,
+            &mut sums,
+            &mut scratch,
+            settings.dynamics(),
+            &scene,
+            clock.time,
+        );
         if let Some(safety) = settings.adaptive_safety() {
             if critical.dt.is_finite() {
                 settings.dt = safety * critical.dt;
@@ -321,6 +330,7 @@ pub(crate) fn forces<L: PairLaw, const D: usize>(
     }
     walls.reactions = wall_forces(&fm, &walls.walls, clock.time, &view, &mut sums);
     packed.sums = sums;
+    packed.bound_scratch = scratch;
 }
 
 /// The pair forces alone, as the integrator reads them (no relative drag).
