@@ -654,13 +654,13 @@ fn forward_pass<
         // the force of one direction and, where the bound is taken here, its
         // tangent stiffness (with the equivalent radius the bound always reads)
         let evaluate = |c: &L::Coefficients| {
-            let in_contact = alpha >= 0.0 || law.radius_beyond_contact(c);
+            let reads_radius = alpha >= 0.0 || law.radius_beyond_contact(c);
             if !AT_FORCE {
-                let r_star = if in_contact { equivalent_radius(ri, rj) } else { 0.0 };
+                let r_star = if reads_radius { equivalent_radius(ri, rj) } else { 0.0 };
                 return (law.force(c, alpha, r_star), 0.0);
             }
             let r_star = equivalent_radius(ri, rj);
-            if in_contact {
+            if reads_radius {
                 law.force_and_max_stiffness(c, alpha, r_star)
             } else {
                 (law.force(c, alpha, 0.0), law.max_stiffness(c, alpha, r_star))

@@ -280,7 +280,6 @@ fn time_step_error(id: &[u64], clock: &Clock, settings: &Settings, critical: &Cr
 /// Pair laws, walls and the drag neighbourhood, gathered per particle; after
 /// a rebuild, in the same pass, the configuration bound of the critical
 /// step: an adaptive step is chosen from it, a fixed one that exceeds it halts.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn forces<L: PairLaw, const D: usize>(
     mut packed: ResMut<Packed<D>>,
     mut hood: ResMut<Neighbourhood<D>>,
