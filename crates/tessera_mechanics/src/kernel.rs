@@ -354,8 +354,9 @@ pub fn pair_forces<L: PairLaw, const D: usize>(
 /// into ([`pair_forces_and_bound`]: each particle's sums with its contacts),
 /// kept from one such pass to the next. A rebuild every few steps then
 /// takes no fresh memory: on two threads, the first touch of a fresh
-/// buffer's pages cost more than the pass's own arithmetic. It holds 32
-/// bytes a particle beside the sums in 2D without relative drag.
+/// buffer's pages cost more than the pass's own arithmetic. In 2D it holds
+/// 32 bytes a particle beside the sums where the pass gathers the force
+/// alone and no mobile kind has relative drag.
 ///
 /// ```
 /// use tessera_mechanics::kernel::BoundScratch;
@@ -790,10 +791,12 @@ mod tests {
 
     /// The bound the force pass gathers is the bound of the re-check's own
     /// pass, to the bit, and its forces are the force pass's: for one kind
-    /// and for two (coefficients looked up), with and without the margin of
-    /// an adaptive step, whatever the pass gathers beside the force, with
-    /// and without relative drag (all the contact sums, or the stiffness
-    /// sums alone), inertial and overdamped, through one kept scratch.
+    /// and for two (coefficients looked up; equal both ways, or not, as
+    /// when the second kind's influence radius is halved; the second kind
+    /// mobile or fixed), with and without the margin of an adaptive step,
+    /// whatever the pass gathers beside the force, with and without
+    /// relative drag (all the contact sums, or the stiffness sums alone),
+    /// inertial and overdamped, through one kept scratch.
     #[test]
     fn the_bound_of_the_force_pass_is_the_bound_of_its_own_pass() {
         use crate::timestep::{KindInertia, configuration_bound};
@@ -805,19 +808,43 @@ mod tests {
         let cell = vec![CellId::NONE_PACKED; n];
         let id: Vec<u64> = (0..n as u64).collect();
         let mut scratch = BoundScratch::default();
-        let kinds_of = [(vec!["C"], vec![0u16; n]), (vec!["C", "N"], (0..n).map(|i| (i % 2) as u16).collect())];
+        let alternate: Vec<u16> = (0..n).map(|i| (i % 2) as u16).collect();
+        // the second kind: as the paper has it, with half its influence
+        // radius (no longer the first kind's both ways), or that and fixed
+        let (paper_n, shorter_n, fixed_n) = (0, 1, 2);
+        let kinds_of = [
+            (vec!["C"], vec![0u16; n], paper_n),
+            (vec!["C", "N"], alternate.clone(), paper_n),
+            (vec!["C", "N"], alternate.clone(), shorter_n),
+            (vec!["C", "N"], alternate, fixed_n),
+        ];
         let motions = [Dynamics::Inertial, Dynamics::Overdamped].into_iter().flat_map(|d| [(d, 0.5), (d, 0.0)]);
-        for ((names, kind), (dynamics, relative)) in kinds_of.iter().flat_map(|k| motions.clone().map(move |m| (k, m)))
+        for ((names, kind, second), (dynamics, relative)) in
+            kinds_of.iter().flat_map(|k| motions.clone().map(move |m| (k, m)))
         {
             let mut kinds = KindRegistry::empty();
             let mut inertia = Vec::new();
-            for name in names {
-                let k = paper.get(paper.id(name).unwrap()).clone();
-                inertia.push(KindInertia { mass: k.mass, drag: relative * k.mass, medium_drag: 2.0 * k.mass });
+            for (index, name) in names.iter().enumerate() {
+                let mut k = paper.get(paper.id(name).unwrap()).clone();
+                let fixed = index == 1 && *second == fixed_n;
+                if index == 1 && *second != paper_n {
+                    k.influence_radius *= 0.5;
+                }
+                let mass = if fixed { Real::INFINITY } else { k.mass };
+                let drag = if fixed { 0.0 } else { relative * k.mass };
+                inertia.push(KindInertia { mass, drag, medium_drag: 2.0 * k.mass });
                 kinds.register(k).unwrap();
             }
             let table = InteractionTable::build(&law, &kinds, &InteractionSpec::all_pairs(names)).unwrap();
             assert_eq!(table.uniform().is_some(), names.len() == 1);
+            if names.len() == 2 {
+                let (.., mirrored) = Lookup(&table).pair(kind, &cell, 0, CellId::NONE_PACKED, 1).unwrap();
+                assert_eq!(
+                    mirrored,
+                    *second == paper_n,
+                    "C-N and N-C share their coefficients only as the paper has N"
+                );
+            }
             let reach = 2.0 * radius + table.max_range();
             let skin = 0.3 * radius;
             let list = VerletList::build_in(&x, reach, skin, &boundary, |_, _| Some(reach));
@@ -838,7 +865,8 @@ mod tests {
                 pair_forces(&model, &p, &list, &mut alone);
                 let fused = pair_forces_and_bound(&model, &p, &list, &mut bounded, &mut scratch, dynamics, &scene, 0.0);
                 let case = format!(
-                    "kinds {names:?}, {dynamics:?}, relative drag {relative}, margin {margin}, drag {drag}, contact {contact}"
+                    "kinds {names:?} ({second}), {dynamics:?}, relative drag {relative}, margin {margin}, drag {drag}, \
+                     contact {contact}"
                 );
                 assert!(own.dt.is_finite() && own.dt > 0.0, "{case}: a bound");
                 assert_eq!(fused.dt.to_bits(), own.dt.to_bits(), "{case}");
