@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Writes the epithelium scenes of Figs 10a-d (examples/epithelium_fig10{a,b,c,d}.json)
-and of Fig 9 (examples/epithelium_fig9.json, whose grid is examples/epithelium_fig9.sweep.json).
+"""Writes the epithelium scenes of Figs 10a-d (examples/epithelium_fig10{a,b,c,d}.json),
+of Figs 11a-d (examples/epithelium_fig11{a,b,c,d}.json) and of Fig 9
+(examples/epithelium_fig9.json, whose grid is examples/epithelium_fig9.sweep.json).
 
 Twenty of the paper's cells (a 15 um membrane ring around a 6 um nucleus, grown
 by the growth_division rule as in examples/spread_cell.json) in a row on a
@@ -10,7 +11,8 @@ wall stays, to 40% compression of the gap between them, with a picture at 20%
 and 40%. The compression runs at masses x100 (dt 1.6e-3 s instead of 2.5e-5 s:
 3e5 steps for the 490 s, about 35 minutes on one core).
 
-The four adhesion sets are the Fig 10 caption's. Cell-cell adhesion is the M-M
+The four adhesion sets of Fig 10 are its caption's, and so are the four of
+Fig 11, the same layer under the same compression. Cell-cell adhesion is the M-M
 pair between different cells (k_M^a, delta_M), basement adhesion the M-BM pair
 (k_BM^a, delta_BM); both are read with micrometre lengths, as in
 examples/spread_cell.json (under k alpha they are 1e-17 N and do nothing:
@@ -27,7 +29,7 @@ In all five scenes the cytoplasm and nucleoplasm reach 0.5 um (Table 1: 2 um),
 the shortest influence radius with which a cell keeps its shape for minutes
 (docs/experiments/spread_fig4.md, docs/experiments/epithelium_fig10.md).
 
-    python3 examples/epithelium_scenes.py        # rewrites the five scenes
+    python3 examples/epithelium_scenes.py        # rewrites the nine scenes
 """
 import json
 import pathlib
@@ -46,6 +48,19 @@ SETS = {
     # weakened cell-cell adhesion; read as delta_M = 0.1 um
     "d": (5e-10, 0.2e-6, 5e-10, 0.1e-6, "strong BM, weak cell-cell adhesion: a cell buds out of the layer"),
 }
+
+# Fig 11, the adhesions' influence on the shape of the buckle, in the same
+# order. The caption names the cell-cell range delta_BM in (a) and (b): read
+# as delta_M, the range it gives beside k_M^a. It gives (d) no cell-cell
+# values: read as (b)'s strong cell-cell adhesion, 1e-9 N/m and 0.1 um.
+FIG11_SETS = {
+    "a": (1e-11, 0.1e-6, 1e-11, 0.1e-6, "weak BM and weak cell-cell adhesion"),
+    "b": (1e-11, 0.1e-6, 1e-9, 0.1e-6, "weak BM and strong cell-cell adhesion"),
+    "c": (1e-9, 0.3e-6, 1e-11, 0.1e-6, "strong BM and weak cell-cell adhesion"),
+    "d": (1e-9, 0.3e-6, 1e-9, 0.1e-6, "strong BM and strong cell-cell adhesion"),
+}
+FIGURES = {"10": SETS, "11": FIG11_SETS}
+PAGES = {"10": "docs/experiments/epithelium_fig10.md", "11": "docs/experiments/epithelium_fig11.md"}
 
 
 def row(count, pitch=PITCH):
@@ -98,18 +113,18 @@ GROWTH = {"rule": "growth_division",
 FLOOR = -(RADIUS + 0.2)
 
 
-def scene(letter):
-    k_bm, d_bm, k_m, d_m, claim = SETS[letter]
+def scene(figure, letter):
+    k_bm, d_bm, k_m, d_m, claim = FIGURES[figure][letter]
     half = CELLS * PITCH / 2
     description = (
-        f"Fig 10{letter}: {claim} (the paper). Twenty of the paper's cells on a basement membrane, "
+        f"Fig {figure}{letter}: {claim} (the paper). Twenty of the paper's cells on a basement membrane, "
         f"compressed from the left at {SPEED} um/s to 40%. k_BM^a = {k_bm:g} N/m, delta_BM = {d_bm * 1e6:g} um, "
         f"k_M^a = {k_m:g} N/m, delta_M = {d_m * 1e6:g} um, both adhesions read with micrometre lengths; "
         "Table 4 round-cell values otherwise, with E_M = 1e7 Pa and delta_NM = 0.2 um as in "
         "examples/spread_cell.json. summary.json reports buckles, max_height_um and detached_cells; "
-        "written by examples/epithelium_scenes.py, see docs/experiments/epithelium_fig10.md."
+        f"written by examples/epithelium_scenes.py, see {PAGES[figure]}."
     )
-    s = layer(f"epithelium_fig10{letter}", description, k_bm, d_bm, k_m, d_m, CELLS)
+    s = layer(f"epithelium_fig{figure}{letter}", description, k_bm, d_bm, k_m, d_m, CELLS)
     s["kinds"]["set"].update(SHORT_RANGE)
     s["walls"] += [
         {"name": "left", "normal": [1, 0], "point": [-half, 0]},
@@ -179,10 +194,11 @@ def fig9_sweep():
 
 if __name__ == "__main__":
     here = pathlib.Path(__file__).parent
-    for letter in SETS:
-        path = here / f"epithelium_fig10{letter}.json"
-        path.write_text(json.dumps(scene(letter), indent=2) + "\n")
-        print(path)
+    for figure, sets in FIGURES.items():
+        for letter in sets:
+            path = here / f"epithelium_fig{figure}{letter}.json"
+            path.write_text(json.dumps(scene(figure, letter), indent=2) + "\n")
+            print(path)
     for name, content in [("epithelium_fig9.json", fig9()), ("epithelium_fig9.sweep.json", fig9_sweep())]:
         path = here / name
         path.write_text(json.dumps(content, indent=2) + "\n")

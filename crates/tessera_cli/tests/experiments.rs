@@ -110,3 +110,45 @@ fn the_fig9_layer_starts_as_round_cells_on_the_bm() {
     let shape = m["height_over_width_mean"].as_f64().unwrap();
     assert!((shape - 1.0).abs() < 2e-3, "height over width {shape}");
 }
+
+/// The eight epithelium scenes of Figs 10 and 11 carry their captions'
+/// adhesions: (k_BM^a N/m, delta_BM m, k_M^a N/m, delta_M m), the M-BM pair
+/// and the M-M pair between cells, both read with micrometre lengths, and
+/// delta_M also the membrane kind's influence radius. Transcribed from the
+/// captions, with the readings `examples/epithelium_scenes.py` records:
+/// Fig 10d's repeated k_M^a and its 0.1 um as delta_M, Fig 11a's and 11b's
+/// second delta_BM as delta_M, and Fig 11d's missing cell-cell values as
+/// 11b's strong ones. Exact: the scenes hold the decimal values.
+#[test]
+fn the_epithelium_scenes_carry_their_captions_adhesions() {
+    let captions = [
+        ("epithelium_fig10a.json", [1e-11, 0.3e-6, 5e-10, 0.2e-6]),
+        ("epithelium_fig10b.json", [1e-10, 0.4e-6, 5e-10, 0.2e-6]),
+        ("epithelium_fig10c.json", [1e-12, 0.2e-6, 5e-12, 0.1e-6]),
+        ("epithelium_fig10d.json", [5e-10, 0.2e-6, 5e-10, 0.1e-6]),
+        ("epithelium_fig11a.json", [1e-11, 0.1e-6, 1e-11, 0.1e-6]),
+        ("epithelium_fig11b.json", [1e-11, 0.1e-6, 1e-9, 0.1e-6]),
+        ("epithelium_fig11c.json", [1e-9, 0.3e-6, 1e-11, 0.1e-6]),
+        ("epithelium_fig11d.json", [1e-9, 0.3e-6, 1e-9, 0.1e-6]),
+    ];
+    for (name, [k_bm, d_bm, k_m, d_m]) in captions {
+        let scene: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(example(name)).unwrap()).unwrap();
+        let pairs = scene["interactions"]["pairs"].as_array().unwrap();
+        let pair = |kinds: [&str; 2]| pairs.iter().find(|p| p["kinds"] == serde_json::json!(kinds)).unwrap();
+        let (bm, mm) = (pair(["M", "BM"]), pair(["M", "M"]));
+        assert_eq!(mm["relation"], "other_cell", "{name}");
+        for p in [bm, mm] {
+            assert_eq!(p["attraction_units"], "micrometre_lengths", "{name}");
+        }
+        let read = |v: &serde_json::Value| v.as_f64().unwrap();
+        let held = [
+            &bm["attraction_stiffness"],
+            &bm["influence_radius"],
+            &mm["attraction_stiffness"],
+            &mm["influence_radius"],
+        ]
+        .map(read);
+        assert_eq!(held, [k_bm, d_bm, k_m, d_m], "{name}");
+        assert_eq!(read(&scene["kinds"]["set"]["M"]["influence_radius"]), d_m, "{name}");
+    }
+}
