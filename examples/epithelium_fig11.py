@@ -13,12 +13,15 @@ simulated time T s):
 - `buckles`, the buckles' positions along the layer (um from the still wall,
   as `examples/epithelium_convergence.py` gives them), `max_height_um` and
   `detached_cells` from `metrics.csv`;
-- the junctions held: of the cells side by side as the layer is built (cell
-  ids k and k + 1), how many still touch, that is have a membrane particle of
-  one within the M-M adhesion's reach (the two radii plus delta_M) of a
-  membrane particle of the other. A junction that holds carries the layer's
-  bending across the cell-cell contact, which the paper names as what shapes
-  the buckle;
+- the junctions of the cells side by side as the layer is built (cell ids k
+  and k + 1): how many still touch, that is have a membrane particle of one
+  within the M-M adhesion's reach (the two radii plus delta_M) of a
+  membrane particle of the other, and the junction's length, the membrane
+  each cell holds within that reach of the other (its particles there times
+  their diameter, the mean of the two cells), averaged over the junctions
+  and at its shortest. A longer junction carries more of the layer's bending
+  across the cell-cell contact, which the paper names as what shapes the
+  buckle;
 - the cells' mean and largest aspect ratio, and the mean height over width;
 - the left wall's normal force averaged over the last 5% of strain.
 
@@ -50,18 +53,18 @@ def adhesions(scene):
 
 
 def junctions(scene, frame, reach_beyond_contact):
-    """(held, of) for the cells built side by side (ids k and k + 1)."""
+    """(held, of, lengths in m) for the cells built side by side (ids k and k + 1)."""
     membrane = scene_kind_index(scene, "M")
     is_m = frame["kind"] == membrane
     points, radius, cell = frame["points"][is_m], frame["radius"][is_m], frame["cell_id"][is_m]
     ids = sorted(set(cell.tolist()))
-    held = 0
+    lengths = []
     for a, b in zip(ids, ids[1:]):
         pa, pb = points[cell == a], points[cell == b]
         ra, rb = radius[cell == a], radius[cell == b]
-        gap = np.linalg.norm(pa[:, None, :] - pb[None, :, :], axis=2) - ra[:, None] - rb[None, :]
-        held += bool((gap <= reach_beyond_contact).any())
-    return held, len(ids) - 1
+        within = np.linalg.norm(pa[:, None, :] - pb[None, :, :], axis=2) - ra[:, None] - rb[None, :] <= reach_beyond_contact
+        lengths.append((2 * ra[within.any(axis=1)]).sum() / 2 + (2 * rb[within.any(axis=0)]).sum() / 2)
+    return sum(1 for length in lengths if length > 0), len(lengths), lengths
 
 
 def describe(run, time):
@@ -72,7 +75,7 @@ def describe(run, time):
     at = min({r["time_s"] for r in cells_rows}, key=lambda t: abs(float(t) - frame["time"]))
     cells = [r for r in cells_rows if r["time_s"] == at]
     k_bm, d_bm, k_m, d_m = adhesions(scene)
-    held, of = junctions(scene, frame, d_m)
+    held, of, lengths = junctions(scene, frame, d_m)
     walls = {w["name"]: w for w in scene["walls"]}
     gap = abs(walls["right"]["point"][0] - walls["left"]["point"][0])
     forces = wall_forces(run, gap, time)
@@ -84,7 +87,7 @@ def describe(run, time):
     return (
         f"| {scene['name']} | {k_bm:g} | {d_bm * 1e6:g} | {k_m:g} | {d_m * 1e6:g} | {frame['time']:.0f} "
         f"| {last:.1%} | {float(metrics['buckles']):.0f} | {positions} | {float(metrics['max_height_um']):.1f} "
-        f"| {float(metrics['detached_cells']):.0f} | {held} of {of} | {np.mean(aspect):.2f} | {max(aspect):.2f} "
+        f"| {float(metrics['detached_cells']):.0f} | {held} of {of} | {np.mean(lengths) * 1e6:.1f} | {min(lengths) * 1e6:.1f} | {np.mean(aspect):.2f} | {max(aspect):.2f} "
         f"| {np.mean(shape):.2f} | " + (f"{force * 1e9:.2f}" if force is not None else "n/a") + " |"
     )
 
@@ -96,9 +99,10 @@ def main(argv):
         time = float(argv[k + 1])
         argv = argv[:k] + argv[k + 2:]
     print("| scene | k_BM^a (N/m) | delta_BM (um) | k_M^a (N/m) | delta_M (um) | time (s) | strain | buckles "
-          "| buckle positions (um) | max_height_um | detached_cells | junctions held | aspect ratio, mean "
+          "| buckle positions (um) | max_height_um | detached_cells | junctions held | junction length, mean (um) "
+          "| junction length, shortest (um) | aspect ratio, mean "
           "| aspect ratio, max | height over width, mean | wall force, last 5% (nN) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for run in argv:
         print(describe(Path(run), time))
 
