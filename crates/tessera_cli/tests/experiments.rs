@@ -8,6 +8,11 @@
 //! but the inequalities asserted here hold at every rate measured there, and
 //! the run costs a tenth. The magnitude window is checked on the page, at the
 //! paper's rate.
+//!
+//! Validation case 11, mass independence, on the same nucleus at the same
+//! rate: the plate force converges at first order in the mass, and the
+//! lightest run lies within case 11's 1% of the massless limit. The round
+//! cell at the paper's rate is `docs/accuracy.md`'s (4 minutes a reference).
 
 #[allow(dead_code)] // the small scene serves the other command tests
 mod common;
@@ -22,31 +27,43 @@ fn example(name: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(name)
 }
 
-#[test]
-fn nucleus_force_rises_convexly_and_orders_by_stiffness() {
+/// A row of `sweep.csv`, by column.
+type Row = std::collections::BTreeMap<String, String>;
+
+/// Runs the bundled nucleus (`examples/nucleus_compression_fig5.json`) with
+/// the plates at 2.5 um/s and no frames, over `grid` with the further `sets`;
+/// returns each run's `sweep.csv` row and eq 13's plate force at 10, 20 and
+/// 30% strain, in the grid's order, each run checked for seepage.
+fn nucleus_sweep(sets: &[&str], grid: serde_json::Value) -> Vec<(Row, [f64; 3])> {
     let tmp = tempfile::tempdir().unwrap();
     let file = tmp.path().join("nucleus.sweep.json");
-    let scene = example("nucleus_compression_fig5.json");
+    let mut all_sets = vec!["protocol[2].walls.plate=[0,-2.5]", "outputs.frames=null"];
+    all_sets.extend_from_slice(sets);
     let text = serde_json::json!({
         "version": 1,
-        "scene": scene,
-        "sets": ["protocol[2].walls.plate=[0,-2.5]", "outputs.frames=null"],
-        "grid": [{"path": "kinds.materials", "label": "E_N",
-                  "values": [["table3_E1kPa"], ["table3_E5kPa"], ["table3_E30kPa"]]}]
+        "scene": example("nucleus_compression_fig5.json"),
+        "sets": all_sets,
+        "grid": grid,
     });
     std::fs::write(&file, text.to_string()).unwrap();
     let out = tmp.path().join("sweep");
     let options = SweepOptions { sweep: Some(file), mode: SweepMode::Run(out.clone()), jobs: 0, threads: 1 };
     sweep(&options, &AtomicBool::new(false)).unwrap();
-    let runs = sweep_rows(&out);
-    // eq 13's plate force at 10, 20 and 30% strain, per E_N (1, 5, 30 kPa)
-    let force: Vec<[f64; 3]> = runs
-        .iter()
+    sweep_rows(&out)
+        .into_iter()
         .map(|r| {
-            assert_eq!(r["seepage"].parse::<f64>().unwrap(), 0.0, "{}: the nucleoplasm left its membrane", r["E_N"]);
-            [10, 20, 30].map(|s| r[&format!("strain_{s}.wall.plate.force_eq13_N")].parse().unwrap())
+            assert_eq!(r["seepage"].parse::<f64>().unwrap(), 0.0, "{r:?}: the nucleoplasm left its membrane");
+            let force = [10, 20, 30].map(|s| r[&format!("strain_{s}.wall.plate.force_eq13_N")].parse().unwrap());
+            (r, force)
         })
-        .collect();
+        .collect()
+}
+
+#[test]
+fn nucleus_force_rises_convexly_and_orders_by_stiffness() {
+    let grid = serde_json::json!([{"path": "kinds.materials", "label": "E_N",
+                                   "values": [["table3_E1kPa"], ["table3_E5kPa"], ["table3_E30kPa"]]}]);
+    let (runs, force): (Vec<Row>, Vec<[f64; 3]>) = nucleus_sweep(&[], grid).into_iter().unzip();
     for (r, f) in runs.iter().zip(&force) {
         // rises with strain, and stiffens: each 10% adds more than the last
         assert!(f[0] < f[1] && f[1] < f[2], "{}: {f:?}", r["E_N"]);
@@ -54,6 +71,35 @@ fn nucleus_force_rises_convexly_and_orders_by_stiffness() {
     }
     for s in 0..3 {
         assert!(force[0][s] < force[1][s] && force[1][s] < force[2][s], "at {}0%: {force:?}", s + 1);
+    }
+}
+
+/// Validation case 11 at a tenth of its cost: the nucleus seeded whole (no
+/// growth, so every mass starts from the same nucleus), at masses 1e-6, 1e-7
+/// (Table 2's) and 1e-8 kg, and 0.9 of the critical step (the step changes
+/// the force by under 0.01%, `docs/accuracy.md`).
+///
+/// Quasi-statically the force is F(m) = F_0 + c m + O(m^2): the inertia the
+/// plates' motion gives each particle is first order in its mass. Then
+/// (F(1e-6) - F(1e-8)) / (F(1e-7) - F(1e-8)) = 0.99 / 0.09 = 11. The O(m^2)
+/// term moves that ratio by a fraction of the order of the expansion's
+/// parameter, which the heaviest run's relative error (F(1e-6) - F(1e-8)) /
+/// F(1e-8) measures (8-30% here): that is the tolerance. From the same
+/// expansion, the massless limit is F(1e-8) - (F(1e-7) - F(1e-8)) / 9, and
+/// case 11 asks the lightest run to lie within 1% of it.
+#[test]
+fn the_plate_force_converges_at_first_order_in_the_mass() {
+    let grid = serde_json::json!([{"path": ["kinds.set.N.mass", "kinds.set.NM.mass"], "label": "mass_kg",
+                                   "values": [[1e-6, 1e-6], [1e-7, 1e-7], [1e-8, 1e-8]]}]);
+    let sets = ["builders[0].cell.seed_fraction=1", "numerics.time_step.safety=0.9"];
+    let force: Vec<[f64; 3]> = nucleus_sweep(&sets, grid).into_iter().map(|(_, f)| f).collect();
+    for (s, strain) in [10, 20, 30].into_iter().enumerate() {
+        let [heavy, default, light] = [force[0][s], force[1][s], force[2][s]];
+        let ratio = (heavy - light) / (default - light);
+        let first_order_error = ((heavy - light) / light).abs();
+        assert!((ratio / 11.0 - 1.0).abs() <= first_order_error, "at {strain}%: ratio {ratio}, forces {force:?}");
+        let massless = light - (default - light) / 9.0;
+        assert!(((light - massless) / massless).abs() < 0.01, "at {strain}%: {light} N against the limit {massless} N");
     }
 }
 
