@@ -13,6 +13,9 @@
 //! rate: the plate force converges at first order in the mass, and the
 //! lightest run lies within case 11's 1% of the massless limit. The round
 //! cell at the paper's rate is `docs/accuracy.md`'s (4 minutes a reference).
+//!
+//! Validation case 14, the spreading sensitivity of Fig 4, over the first
+//! tenth of the spreading at three corners of the grid.
 
 #[allow(dead_code)] // the small scene serves the other command tests
 mod common;
@@ -30,26 +33,27 @@ fn example(name: &str) -> std::path::PathBuf {
 /// A row of `sweep.csv`, by column.
 type Row = std::collections::BTreeMap<String, String>;
 
-/// Runs the bundled nucleus (`examples/nucleus_compression_fig5.json`) with
-/// the plates at 2.5 um/s and no frames, over `grid` with the further `sets`;
-/// returns each run's `sweep.csv` row and eq 13's plate force at 10, 20 and
-/// 30% strain, in the grid's order, each run checked for seepage.
-fn nucleus_sweep(sets: &[&str], grid: serde_json::Value) -> Vec<(Row, [f64; 3])> {
+/// Sweeps the bundled scene `name` over `grid`, with `sets` applied to every
+/// run; returns the rows of `sweep.csv`, in the grid's order.
+fn example_sweep(name: &str, sets: &[&str], grid: serde_json::Value) -> Vec<Row> {
     let tmp = tempfile::tempdir().unwrap();
-    let file = tmp.path().join("nucleus.sweep.json");
-    let mut all_sets = vec!["protocol[2].walls.plate=[0,-2.5]", "outputs.frames=null"];
-    all_sets.extend_from_slice(sets);
-    let text = serde_json::json!({
-        "version": 1,
-        "scene": example("nucleus_compression_fig5.json"),
-        "sets": all_sets,
-        "grid": grid,
-    });
+    let file = tmp.path().join("example.sweep.json");
+    let text = serde_json::json!({"version": 1, "scene": example(name), "sets": sets, "grid": grid});
     std::fs::write(&file, text.to_string()).unwrap();
     let out = tmp.path().join("sweep");
     let options = SweepOptions { sweep: Some(file), mode: SweepMode::Run(out.clone()), jobs: 0, threads: 1 };
     sweep(&options, &AtomicBool::new(false)).unwrap();
     sweep_rows(&out)
+}
+
+/// Runs the bundled nucleus (`examples/nucleus_compression_fig5.json`) with
+/// the plates at 2.5 um/s and no frames, over `grid` with the further `sets`;
+/// returns each run's `sweep.csv` row and eq 13's plate force at 10, 20 and
+/// 30% strain, in the grid's order, each run checked for seepage.
+fn nucleus_sweep(sets: &[&str], grid: serde_json::Value) -> Vec<(Row, [f64; 3])> {
+    let mut all_sets = vec!["protocol[2].walls.plate=[0,-2.5]", "outputs.frames=null"];
+    all_sets.extend_from_slice(sets);
+    example_sweep("nucleus_compression_fig5.json", &all_sets, grid)
         .into_iter()
         .map(|r| {
             assert_eq!(r["seepage"].parse::<f64>().unwrap(), 0.0, "{r:?}: the nucleoplasm left its membrane");
@@ -101,6 +105,42 @@ fn the_plate_force_converges_at_first_order_in_the_mass() {
         let massless = light - (default - light) / 9.0;
         assert!(((light - massless) / massless).abs() < 0.01, "at {strain}%: {light} N against the limit {massless} N");
     }
+}
+
+/// Validation case 14 at a tenth of its cost: the paper's cell spreading on
+/// the BM (`examples/spread_cell.json` as `examples/spread_fig4_long.sweep.json`
+/// runs it: masses x100 while it spreads, delta_C = delta_N = 0.5 um) for
+/// 200 s instead of 2000, at three corners of Fig 4's grid. The contact length
+/// grows with delta_BM (2 to 6 um at k_BM = 1e-11 N/m) and with k_BM (1e-11 to
+/// 1e-10 N/m at delta_BM = 2 um), each by more than case 14's 5% dead band,
+/// and no cytoplasm leaves its membrane. The dominance of delta_BM is not
+/// asserted: the full runs do not find it (`docs/experiments/spread_fig4.md`).
+#[test]
+fn the_spreading_contact_grows_with_the_adhesions_reach_and_strength() {
+    let sets = [
+        "outputs.frames=null",
+        "outputs.checkpoint=null",
+        "outputs.images={\"phase_ends\":false}",
+        "protocol[1].mass_scale=100",
+        "protocol[1].stop.time=200",
+        "kinds.set.C.influence_radius=0.5e-6",
+        "kinds.set.N.influence_radius=0.5e-6",
+    ];
+    let grid = serde_json::json!([{
+        "path": ["interactions.pairs[0].influence_radius", "interactions.pairs[0].attraction_stiffness"],
+        "label": "delta_BM_m_k_BM_N_per_m",
+        "values": [[2e-6, 1e-11], [6e-6, 1e-11], [2e-6, 1e-10]]
+    }]);
+    let contact: Vec<f64> = example_sweep("spread_cell.json", &sets, grid)
+        .iter()
+        .map(|r| {
+            assert_eq!(r["seepage"].parse::<f64>().unwrap(), 0.0, "{r:?}: the cell leaked");
+            r["bm_contact_length_mean_m"].parse().unwrap()
+        })
+        .collect();
+    let [base, farther, stronger] = [contact[0], contact[1], contact[2]];
+    assert!(farther > 1.05 * base, "delta_BM 2 to 6 um: {base} to {farther} m");
+    assert!(stronger > 1.05 * base, "k_BM 1e-11 to 1e-10 N/m: {base} to {stronger} m");
 }
 
 /// Runs the bundled scene `name` with `sets`: 200 steps of growth (its first
