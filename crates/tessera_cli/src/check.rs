@@ -149,8 +149,9 @@ fn phase_mass_lines<const D: usize>(phases: &[PreparedPhase<D>]) -> Vec<String> 
 }
 
 /// Phase mass scales measured on the epithelium's compression to 40%
-/// (docs/accuracy.md, "The epithelium"), each against the lightest, x10.
-const COMPRESSION_MASSES: [(f64, &str); 3] = [
+/// (docs/accuracy.md, "The epithelium"), each against the reference, x10,
+/// and the lighter x5, measured over the compression's first 30 s.
+const COMPRESSION_MASSES: [(f64, &str); 4] = [
     (
         100.0,
         "on the epithelium compressed to 40%, against x10: wall force 2-37% off, the highest cell 10 um higher, the same buckle count, final positions 12 um apart (RMS), for 1/6.7 of the steps; another seed moves the outcome more",
@@ -159,7 +160,14 @@ const COMPRESSION_MASSES: [(f64, &str); 3] = [
         30.0,
         "on the epithelium compressed to 40%, against x10: wall force within 0-10% to 30% strain and 22% below at 40%, the highest cell within 0.6 um, the same buckle count at other places, final positions 3.4 um apart (RMS), for 1/2.6 of the steps",
     ),
-    (10.0, "the lightest measured on the epithelium (the reference to 40%), 6.7 times the steps of x100"),
+    (
+        10.0,
+        "the reference on the epithelium compressed to 40%, 6.7 times the steps of x100; the lightest at which no cell flies off the layer",
+    ),
+    (
+        5.0,
+        "on the epithelium, four cells leave the layer by 2% strain and fly off, with half the step as well: below x10 the layer does not converge on x10's (measured to 2.4% strain)",
+    ),
 ];
 
 /// Phase mass scales measured on the spread cell's 2000 s of spreading
@@ -233,9 +241,9 @@ mod tests {
         assert!(adaptive.contains("adaptive: chosen again at every neighbour-list rebuild"), "{adaptive}");
     }
 
-    /// The epithelium's compression phases (x100) report the price measured
-    /// on it; the same scale on a phase without a compression reports the
-    /// spread cell's, and an unmeasured scale says so.
+    /// The epithelium's compression phases (x100, and x5) report what was
+    /// measured on them; the same scale on a phase without a compression
+    /// reports the spread cell's, and an unmeasured scale says so.
     #[test]
     fn heavier_phases_report_their_measured_cost() {
         let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/epithelium_fig10a.json");
@@ -247,6 +255,8 @@ mod tests {
         assert!(compression[0].contains("against x10"), "{bundled}");
         let settling = report(&["protocol[1].mass_scale=100"]);
         assert!(settling.contains("masses x100 in phases without a compression: on the spread cell"), "{settling}");
+        let lighter = report(&["protocol[2].mass_scale=5", "protocol[3].mass_scale=5"]);
+        assert!(lighter.contains("masses x5 in compression phases: on the epithelium, four cells leave"), "{lighter}");
         let odd = report(&["protocol[2].mass_scale=7", "protocol[3].mass_scale=7"]);
         assert!(odd.contains("masses x7 in compression phases: not measured"), "{odd}");
     }
