@@ -136,7 +136,7 @@ fn phase_mass_lines<const D: usize>(phases: &[PreparedPhase<D>]) -> Vec<String> 
         .map(|(compression, scale)| {
             let measured: &[(f64, &str)] = if compression { &COMPRESSION_MASSES } else { &RELAXATION_MASSES };
             let (what, measures) = if compression {
-                ("compression phases", "x10, x30 and x100 on the epithelium")
+                ("compression phases", "x5, x10, x30 and x100 on the epithelium")
             } else {
                 ("phases without a compression", "x30 to x1000 on the spread cell")
             };
@@ -148,9 +148,9 @@ fn phase_mass_lines<const D: usize>(phases: &[PreparedPhase<D>]) -> Vec<String> 
         .collect()
 }
 
-/// Phase mass scales measured on the epithelium's compression to 40%
-/// (docs/accuracy.md, "The epithelium"), each against the reference, x10,
-/// and the lighter x5, measured over the compression's first 30 s.
+/// Phase mass scales measured on the epithelium (docs/accuracy.md, "The
+/// epithelium"): x100 and x30 compressed to 40% against the reference,
+/// x10; x5 over the compression's first 5.7%.
 const COMPRESSION_MASSES: [(f64, &str); 4] = [
     (
         100.0,
@@ -166,7 +166,7 @@ const COMPRESSION_MASSES: [(f64, &str); 4] = [
     ),
     (
         5.0,
-        "on the epithelium, four cells leave the layer by 2% strain and fly off, with half the step as well: below x10 the layer does not converge on x10's (measured to 2.4% strain)",
+        "on the epithelium, four cells lift off by 2% strain and fly away, 185-193 um above the BM by 5.7%, also with half the step; at x10 they stay below 33 um, so x10 is not mass-converged (measured to 5.7% strain, with half the step to 2.4%)",
     ),
 ];
 
@@ -256,7 +256,10 @@ mod tests {
         let settling = report(&["protocol[1].mass_scale=100"]);
         assert!(settling.contains("masses x100 in phases without a compression: on the spread cell"), "{settling}");
         let lighter = report(&["protocol[2].mass_scale=5", "protocol[3].mass_scale=5"]);
-        assert!(lighter.contains("masses x5 in compression phases: on the epithelium, four cells leave"), "{lighter}");
+        assert!(
+            lighter.contains("masses x5 in compression phases: on the epithelium, four cells lift off"),
+            "{lighter}"
+        );
         let odd = report(&["protocol[2].mass_scale=7", "protocol[3].mass_scale=7"]);
         assert!(odd.contains("masses x7 in compression phases: not measured"), "{odd}");
     }
