@@ -136,7 +136,7 @@ fn phase_mass_lines<const D: usize>(phases: &[PreparedPhase<D>]) -> Vec<String> 
         .map(|(compression, scale)| {
             let measured: &[(f64, &str)] = if compression { &COMPRESSION_MASSES } else { &RELAXATION_MASSES };
             let (what, measures) = if compression {
-                ("compression phases", "x5, x10, x30 and x100 on the epithelium")
+                ("compression phases", "x5, x7, x10, x30 and x100 on the epithelium")
             } else {
                 ("phases without a compression", "x30 to x1000 on the spread cell")
             };
@@ -150,8 +150,8 @@ fn phase_mass_lines<const D: usize>(phases: &[PreparedPhase<D>]) -> Vec<String> 
 
 /// Phase mass scales measured on the epithelium (docs/accuracy.md, "The
 /// epithelium"): x100 and x30 compressed to 40% against the reference,
-/// x10; x5 over the compression's first 5.7%.
-const COMPRESSION_MASSES: [(f64, &str); 4] = [
+/// x10; x7 and x5 over the compression's first 2.4% and 5.7%.
+const COMPRESSION_MASSES: [(f64, &str); 5] = [
     (
         100.0,
         "on the epithelium compressed to 40%, against x10: wall force 2-37% off, the highest cell 10 um higher, the same buckle count, final positions 12 um apart (RMS), for 1/6.7 of the steps; another seed moves the outcome more",
@@ -162,7 +162,11 @@ const COMPRESSION_MASSES: [(f64, &str); 4] = [
     ),
     (
         10.0,
-        "the reference on the epithelium compressed to 40%, 6.7 times the steps of x100; the lightest at which no cell flies off the layer",
+        "the reference on the epithelium compressed to 40%, 6.7 times the steps of x100; the lightest at which no part of a cell flies off the layer",
+    ),
+    (
+        7.0,
+        "on the epithelium, cell 9 tears by 2% strain and its upper half rises away (40 um up at 2.4%, still rising), where at x10 no part of a cell leaves the layer: x10 is not mass-converged (measured to 2.4% strain)",
     ),
     (
         5.0,
@@ -260,8 +264,8 @@ mod tests {
             lighter.contains("masses x5 in compression phases: on the epithelium, four cells lift off"),
             "{lighter}"
         );
-        let odd = report(&["protocol[2].mass_scale=7", "protocol[3].mass_scale=7"]);
-        assert!(odd.contains("masses x7 in compression phases: not measured"), "{odd}");
+        let odd = report(&["protocol[2].mass_scale=8", "protocol[3].mass_scale=8"]);
+        assert!(odd.contains("masses x8 in compression phases: not measured"), "{odd}");
     }
 
     #[test]
