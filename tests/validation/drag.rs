@@ -2,11 +2,22 @@
 //! `D_I = -beta_I (v_I - mean of v_J over the n_I neighbours in range)`,
 //! checked against the formula (not against momentum conservation, which eq 11
 //! breaks near surfaces). Tolerances 1e-12 relative: a few flops per neighbour.
+//!
+//! What eq 11 conserves instead: where the neighbour relation is symmetric,
+//! `sum_I (n_I / beta_I) D_I = sum_I (S_I - n_I v_I)`, with `S_I` the sum of
+//! the neighbours' velocities, and every particle pair inside the group
+//! enters it twice with opposite signs. Only the walls in a particle's range
+//! (and fixed particles) are left: `sum_I (n_I / beta_I) D_I = sum over
+//! (I, wall in range) of (u_wall - v_I)`. A group that no wall reaches keeps
+//! its neighbour-weighted momentum `sum_I (n_I / beta_I) m_I v_I` against the
+//! drag, and only the pair forces, weighted alike, change it; that sum of
+//! internal forces need not vanish, so such a group can set itself moving,
+//! at a speed that grows as 1/m when the mass falls.
 
 use rand::{RngExt, SeedableRng};
 use tessera::prelude::*;
 
-use crate::common::{kind, registry, relative};
+use crate::common::{along_x, kind, registry, relative, spring_builder};
 
 const BETA: f64 = 0.05;
 const R: f64 = 0.25e-6;
@@ -181,4 +192,137 @@ fn star<const D: usize>() {
 fn star_drag_raises_kinetic_energy_as_derived() {
     star::<2>();
     star::<3>();
+}
+
+/// The drag's sum `sum_I (n_I / beta_I) D_I` over a group, from one step's forces.
+fn weighted_drag<const D: usize>(forces: &[tessera::sim::ForceBreakdown<D>], beta: impl Fn(usize) -> f64) -> Vector<D> {
+    forces.iter().fold(Vector::<D>::zeros(), |a, f| a + f.drag * (f.neighbours as f64 / beta(f.id.0 as usize)))
+}
+
+fn weighted_momentum<const D: usize>() {
+    // two drag factors, so the weight 1/beta_I matters; the first 20 particles take the second
+    let beta = |i: usize| if i < 20 { 0.4 * BETA } else { BETA };
+    let kinds = vec![
+        drag_kind("D", 1e-7, BETA),
+        drag_kind("E", 1e-7, 0.4 * BETA),
+        kind("P", |k| {
+            k.fixed = true;
+            k.attraction_force = 0.0;
+            k.attraction_stiffness = 0.0;
+            k.youngs_modulus = 1e-30;
+            k.influence_radius = 0.0;
+        }),
+    ];
+    let positions = scattered::<D>(40, 4e-6, 4);
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+    let velocities: Vec<Vector<D>> =
+        positions.iter().map(|_| Vector::<D>::from_fn(|_, _| (rng.random::<f64>() - 0.5) * 1e-6)).collect();
+    let specs = || {
+        positions
+            .iter()
+            .zip(&velocities)
+            .enumerate()
+            .map(|(i, (x, v))| ParticleSpec::new(KindId(if i < 20 { 1 } else { 0 }), *x).with_velocity(*v))
+    };
+    let spec = InteractionSpec::all_pairs(&["D", "E"]).with_pair("D", "P").with_pair("E", "P");
+    let up = Vector::<D>::from_fn(|d, _| if d == 1 { 1.0 } else { 0.0 });
+    let step = |floor: bool| {
+        let mut b = SimBuilder::<D>::new()
+            .kinds(registry(kinds.clone()))
+            .interactions(spec.clone())
+            .time_step(TimeStepPolicy::auto(0.5))
+            .threads(1);
+        for p in specs() {
+            b.add_particle(p);
+        }
+        if floor {
+            b.add_wall(Wall::fixed("floor", KindId(2), up, Vector::zeros()));
+        }
+        let mut sim = b.build().unwrap();
+        sim.step().unwrap();
+        sim.last_forces()
+    };
+    let scale: f64 = velocities.iter().map(|v| v.norm()).sum::<f64>() * positions.len() as f64;
+
+    // a free group: the weighted sum vanishes, the plain momentum rate does not
+    let free = step(false);
+    let residual = weighted_drag(&free, beta).norm();
+    assert!(residual <= 1e-12 * scale, "{D}D free group: {residual:e} against {scale:e}");
+    let momentum_rate = free.iter().fold(Vector::<D>::zeros(), |a, f| a + f.drag).norm();
+    let drag_scale: f64 = free.iter().map(|f| f.drag.norm()).sum();
+    assert!(momentum_rate > 1e-2 * drag_scale, "{D}D: eq 11 should change the plain momentum here");
+
+    // on a fixed floor: what is left is the floor's own drag on the particles it reaches
+    let floored = step(true);
+    let mut on_floor = 0;
+    let mut expected = Vector::<D>::zeros();
+    for f in &floored {
+        let i = f.id.0 as usize;
+        let peers = positions
+            .iter()
+            .enumerate()
+            .filter(|&(j, y)| j != i && (y - positions[i]).norm() <= 2.0 * R + DELTA)
+            .count();
+        let walls = f.neighbours as usize - peers;
+        assert!(walls <= 1, "particle {i}: {walls} walls");
+        on_floor += walls;
+        expected -= velocities[i] * walls as f64;
+    }
+    assert!(on_floor > 0 && on_floor < positions.len(), "{D}D: {on_floor} of the particles reach the floor");
+    let residual = (weighted_drag(&floored, beta) - expected).norm();
+    assert!(residual <= 1e-12 * scale, "{D}D on the floor: {residual:e} against {scale:e}");
+}
+
+#[test]
+fn drag_keeps_the_neighbour_weighted_momentum_of_a_group_no_wall_reaches() {
+    weighted_momentum::<2>();
+    weighted_momentum::<3>();
+}
+
+/// A chain of three unit particles on springs (k = 1 N/m, rest length 1 m,
+/// each in range of its nearest neighbours only, drag 1 kg/s), its first
+/// spring compressed by 0.05 m and all at rest, run for 25 s at mass `m`:
+/// the chain's velocity along its axis once it has relaxed, and the steps.
+fn chain_flight<const D: usize>(m: f64) -> (f64, u64) {
+    let spring = kind("S", |k| {
+        k.radius = 0.5;
+        k.mass = m;
+        k.drag = 1.0;
+        k.attraction_stiffness = 1.0;
+        k.influence_radius = 0.5;
+    });
+    let mut b = spring_builder::<D>(registry(vec![spring]), &[("S", "S")]).time_step(TimeStepPolicy::auto(0.5));
+    for x in [0.0, 0.95, 1.95] {
+        b.add_particle(ParticleSpec::new(KindId(0), along_x(x)));
+    }
+    let mut sim = b.build().unwrap();
+    sim.run_until(25.0).unwrap();
+    let v: Vec<Vector<D>> = sim.particles().iter().map(|p| p.velocity).collect();
+    let spread = v.iter().map(|u| (u - v[0]).norm()).fold(0.0, f64::max);
+    assert!(spread <= 1e-6 * v[0].norm(), "mass {m}: not relaxed, velocities {v:?}");
+    (v[0][0], sim.clock().step)
+}
+
+fn self_propulsion<const D: usize>() {
+    // With equal beta and n = (1, 2, 1), the drag keeps m (v_1 + 2 v_2 + v_3),
+    // and the springs change it at the rate k (e_b - e_a) (extensions e_a, e_b);
+    // once relaxed, all move at V and that sum is 4 m V. The springs' impulse
+    // is k times the integral of e_b - e_a, the static response of a linear
+    // system, which the mass does not enter: the massless relaxation
+    // d(e_b - e_a)/dt = -(3k / 2 beta)(e_b - e_a) gives it, (2/3) beta (e_b - e_a)(0),
+    // at every mass. So m V = beta (e_b - e_a)(0) / 6 = 0.05 / 6 kg m/s, and
+    // the speed V grows as 1/m: the chain has no massless limit.
+    // The same holds step by step (the sum of m (v_{n+1} - v_n) telescopes),
+    // so the tolerance is rounding: a few flops a step over the run's steps,
+    // 20 n_steps eps, against exp(-25) = 1.4e-11 of relaxation left.
+    for m in [1e-2, 1e-3, 1e-4] {
+        let (velocity, steps) = chain_flight::<D>(m);
+        let error = relative(velocity * m, 0.05 / 6.0);
+        assert!(error < 20.0 * steps as f64 * f64::EPSILON, "{D}D mass {m}: m V off by {error:e} over {steps} steps");
+    }
+}
+#[test]
+fn a_free_chain_sets_itself_moving_at_a_speed_inverse_to_its_mass() {
+    self_propulsion::<2>();
+    self_propulsion::<3>();
 }
