@@ -95,6 +95,7 @@ const METRICS_HEADER: &[&str] = &[
     "buckles",
     "max_height_um",
     "detached_cells",
+    "free_particles",
 ];
 const WALLS_HEADER: &[&str] = &[
     "time_s",
@@ -249,6 +250,51 @@ struct Measurement {
     walls: Vec<Vec<String>>,
     force: Vec<Vec<String>>,
     named: Vec<(String, f64)>,
+    free: FreeParticles,
+}
+
+/// The particles nothing damps as a group ([`Sim::free_particles`]) at one
+/// measurement, and the cells they belong to.
+struct FreeParticles {
+    count: usize,
+    cells: Vec<i64>,
+}
+
+/// Says once per run, in the log, when the free particles outnumber those
+/// of the run's start (or resume) by 1% of all particles or more: cells, or
+/// parts of them, that left every wall's reach fly on at a speed set by
+/// their masses (`docs/accuracy.md`, "Below x10"). The margin keeps quiet
+/// about the few nucleoplasm particles that drift apart inside a nucleus.
+struct FreeWatch {
+    at_start: usize,
+    margin: usize,
+    said: bool,
+}
+
+impl FreeWatch {
+    fn new(at_start: usize, particles: usize) -> Self {
+        Self { at_start, margin: particles.div_ceil(100).max(1), said: false }
+    }
+
+    /// Logs the warning if it is due now; returns whether it did.
+    fn check(&mut self, free: &FreeParticles, time: Real, step: u64) -> bool {
+        if self.said || free.count < self.at_start + self.margin {
+            return false;
+        }
+        self.said = true;
+        let cells: Vec<String> =
+            free.cells.iter().map(|c| if *c < 0 { "none".into() } else { c.to_string() }).collect();
+        tracing::warn!(
+            time_s = time,
+            step,
+            particles = free.count,
+            cells = %cells.join(" "),
+            "particles have left the reach of every wall, fixed particle and medium drag: eq 11's drag does not \
+             damp their group, which flies at its impulse over its mass, faster the lighter the masses \
+             (docs/accuracy.md); `free_particles` in metrics.csv counts them"
+        );
+        true
+    }
 }
 
 impl Measurement {
@@ -259,6 +305,16 @@ impl Measurement {
         self.force.into_iter().for_each(|r| out.force.push(r));
         self.named
     }
+}
+
+/// The free particles and their cells (ids ascending in both).
+fn free_particles<const D: usize>(sim: &Sim<D, PaperLaw>, frame: &tessera_io::Frame) -> FreeParticles {
+    let ids = sim.free_particles();
+    let mut cells: Vec<i64> =
+        ids.iter().filter_map(|id| frame.id.binary_search(&id.0).ok().map(|row| frame.cell[row])).collect();
+    cells.sort_unstable();
+    cells.dedup();
+    FreeParticles { count: ids.len(), cells }
 }
 
 fn measure<const D: usize>(sim: &mut Sim<D, PaperLaw>, walls: &[WallInfo<D>], phase: &str) -> Measurement {
@@ -280,7 +336,10 @@ fn measure<const D: usize>(sim: &mut Sim<D, PaperLaw>, walls: &[WallInfo<D>], ph
         Some(l) => row.extend([l.buckles.to_string(), num(l.max_height * 1e6), l.detached_cells.to_string()]),
         None => row.extend([String::new(), String::new(), String::new()]),
     }
-    let mut m = Measurement { metrics: row, walls: Vec::new(), force: Vec::new(), named: Vec::new() };
+    let free = free_particles(sim, &frame);
+    row.push(free.count.to_string());
+    let named_free = ("free_particles".to_string(), free.count as f64);
+    let mut m = Measurement { metrics: row, walls: Vec::new(), force: Vec::new(), named: Vec::new(), free };
     m.named = metrics.iter().map(|(k, v)| (k.to_string(), *v)).collect();
     m.named.extend([
         ("cells".to_string(), cells.len() as f64),
@@ -296,6 +355,7 @@ fn measure<const D: usize>(sim: &mut Sim<D, PaperLaw>, walls: &[WallInfo<D>], ph
         let mean = cells.iter().map(|c| c.basement_contact).sum::<Real>() / cells.len() as Real;
         m.named.push((contact.to_string(), mean));
     }
+    m.named.push(named_free);
     if let Some(l) = &layer {
         m.named.extend([
             ("buckles".to_string(), l.buckles as f64),
@@ -612,6 +672,7 @@ fn drive<const D: usize>(
         }
     }
 
+    let mut free_watch = FreeWatch::new(sim.free_particles().len(), sim.positions().len());
     // the step as the run starts (or resumes); each phase's own is in `phases`
     let dt = sim.dt();
     let dts = phase_time_steps(sim, plan)?;
@@ -672,7 +733,9 @@ fn drive<const D: usize>(
             }
             let clock = sim.clock();
             if plan.metrics.due(clock.step, before, clock.time) {
-                measure(sim, &walls, &phase.name).record(&mut out);
+                let m = measure(sim, &walls, &phase.name);
+                free_watch.check(&m.free, clock.time, clock.step);
+                m.record(&mut out);
             }
             if plan.frames.is_some_and(|f| f.due(clock.step, before, clock.time)) {
                 write_frame(sim, &mut out)?;
@@ -905,4 +968,21 @@ fn progress_bar(enabled: bool, total: u64, position: u64) -> indicatif::Progress
     }
     bar.set_position(position);
     bar
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_free_particle_warning_comes_once_past_one_percent_of_the_start() {
+        let free = |count| FreeParticles { count, cells: vec![-1, 3] };
+        // 8 free at the start of 1000 particles: the margin is 10
+        let mut watch = FreeWatch::new(8, 1000);
+        assert!(!watch.check(&free(17), 1.0, 10));
+        assert!(watch.check(&free(18), 2.0, 20));
+        assert!(!watch.check(&free(500), 3.0, 30), "once per run");
+        // a scene of a few particles: any one more
+        assert!(FreeWatch::new(0, 20).check(&free(1), 0.0, 0));
+    }
 }

@@ -365,3 +365,33 @@ fn a_scene_names_a_rule_and_its_run_records_it() {
     assert_eq!(rule["parameters"]["rate"], 1e-2);
     assert_eq!(rule["when"]["phases"][0], "grow");
 }
+
+#[test]
+fn a_pair_out_of_every_walls_reach_is_counted_free() {
+    // a lattice on a floor, held by it; a touching pair of C 30 um above,
+    // out of the floor's reach (delta_C = 2 um), held by nothing
+    let scene = r#"{
+      "version": 1,
+      "name": "free_pair",
+      "dimension": 2,
+      "seed": 1,
+      "length_unit": "um",
+      "kinds": {"materials": ["table4_round_E1.5kPa"]},
+      "interactions": {"pairs": [{"kinds": ["C", "C"]}, {"kinds": ["C", "P"]}]},
+      "builders": [{"lattice": {"kind": "C", "origin": [0, 0.3], "spacing": 0.5, "count": [6, 3], "cell": 1}}],
+      "particles": [{"kind": "C", "position": [1.0, 30.0]}, {"kind": "C", "position": [1.5, 30.0]}],
+      "walls": [{"name": "floor", "normal": [0, 1], "point": [0, 0]}],
+      "protocol": [{"name": "rest", "stop": {"steps": 60}}],
+      "outputs": {"metrics": {"steps": 20}}
+    }"#;
+    let tmp = tempfile::tempdir().unwrap();
+    let path = write_scene(tmp.path(), "free_pair.json", scene);
+    let out = tmp.path().join("run");
+    run(&options(&path, &out), &AtomicBool::new(false)).unwrap();
+    assert_eq!(summary(&out)["metrics"]["free_particles"].as_f64(), Some(2.0));
+    let mut metrics = csv::Reader::from_path(out.join("metrics.csv")).unwrap();
+    let column =
+        metrics.headers().unwrap().iter().position(|h| h == "free_particles").expect("a free_particles column");
+    let counts: Vec<String> = metrics.records().map(|r| r.unwrap()[column].to_string()).collect();
+    assert_eq!(counts, ["2", "2", "2", "2"], "rows at steps 0, 20, 40 and 60");
+}

@@ -7,6 +7,7 @@
 //! of eqs 8 and 11 per particle ([`kernel`]), walls and plates as spheres of
 //! infinite radius ([`Wall`]), and the critical time step ([`timestep`]).
 
+pub mod anchoring;
 pub mod kernel;
 pub mod law;
 pub mod table;

@@ -4,7 +4,10 @@ use bevy_ecs::{change_detection::DetectChangesMut, schedule::Schedule, world::Wo
 use tessera_core::{
     InstabilityError, Kind, KindId, KindRegistry, Particle, ParticleId, Position, Radius, Real, Vector, Velocity,
 };
-use tessera_mechanics::{CriticalStep, PairLaw, Wall, WallReaction};
+use tessera_mechanics::{
+    CriticalStep, PairLaw, Wall, WallReaction,
+    anchoring::{KindDrag, free_particles},
+};
 
 use crate::{
     builder::critical_source_text,
@@ -315,6 +318,41 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
     /// Mutable stage times (to reset them after a warm-up).
     pub fn stage_times_mut(&mut self) -> Option<bevy_ecs::world::Mut<'_, crate::StageTimes>> {
         self.world.get_resource_mut::<crate::StageTimes>()
+    }
+
+    /// The particles nothing damps as a group, sorted by id: mobile, with no
+    /// medium drag, counting a neighbour in their drag, and with no chain of
+    /// drag neighbours (eq 8) that leads to a wall, a fixed particle or a
+    /// particle with a medium drag ([`tessera_mechanics::anchoring`]). Eq 11's drag keeps such a group's
+    /// weighted momentum, so the group flies at its impulse over its mass.
+    /// The state is that of the last step; the answer costs a pass over the
+    /// neighbour list, so ask at output times, not every step.
+    ///
+    /// ```
+    /// use tessera_core::{KindRegistry, ParticleId, Vector};
+    /// use tessera_sim::{ParticleSpec, SimBuilder};
+    /// let kinds = KindRegistry::paper();
+    /// let c = kinds.id("C").unwrap();
+    /// let mut b = SimBuilder::<2>::new().threads(1);
+    /// // two particles in range of each other, and nothing else: nothing damps the pair
+    /// b.add_particle(ParticleSpec::new(c, Vector::<2>::new(0.0, 20e-6)));
+    /// b.add_particle(ParticleSpec::new(c, Vector::<2>::new(0.6e-6, 20e-6)));
+    /// assert_eq!(b.build().unwrap().free_particles(), [ParticleId(0), ParticleId(1)]);
+    /// ```
+    pub fn free_particles(&self) -> Vec<ParticleId> {
+        let model = self.world.resource::<Model<L>>();
+        let packed = self.world.resource::<Packed<D>>();
+        let list = &self.world.resource::<Neighbourhood<D>>().list;
+        let walls = &self.world.resource::<WallSet<D>>().walls;
+        let medium: Vec<Real> = model.kinds.iter().map(|(_, k)| k.medium_drag).collect();
+        let fixed: Vec<bool> = model.kinds.iter().map(|(_, k)| k.fixed).collect();
+        let drag = KindDrag { beta: &model.beta, medium: &medium, fixed: &fixed };
+        let view = packed.view();
+        let free = free_particles(&model.law, &model.table, &drag, &view, list, walls, self.clock().time);
+        let mut ids: Vec<ParticleId> =
+            free.iter().zip(&packed.id).filter(|&(&f, _)| f).map(|(_, &id)| ParticleId(id)).collect();
+        ids.sort_unstable();
+        ids
     }
 
     /// Directed neighbour-list entries (pairs within range plus skin).
