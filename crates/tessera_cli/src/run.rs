@@ -6,7 +6,7 @@
 //! incomplete.
 
 use std::{
-    collections::BTreeMap,
+    collections::{BTreeMap, BTreeSet},
     fs,
     path::{Path, PathBuf},
     sync::atomic::{AtomicBool, Ordering},
@@ -15,9 +15,9 @@ use std::{
 
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
-use tessera_core::{Real, Vector};
+use tessera_core::{ParticleId, Real, Vector};
 use tessera_io::{Series, Table, render_png, svg_plot, write_atomic};
-use tessera_mechanics::PaperLaw;
+use tessera_mechanics::{PaperLaw, anchoring::Tie};
 use tessera_scene::{Interval, Plan, Scene};
 use tessera_sim::{Sim, SimError, SimState};
 
@@ -250,48 +250,66 @@ struct Measurement {
     walls: Vec<Vec<String>>,
     force: Vec<Vec<String>>,
     named: Vec<(String, f64)>,
-    free: FreeParticles,
+    ties: Ties,
 }
 
-/// The particles nothing damps as a group ([`Sim::free_particles`]) at one
-/// measurement, and the cells they belong to.
-struct FreeParticles {
-    count: usize,
+/// What the drag ties each particle to ([`Sim::drag_ties`]) at one
+/// measurement, sorted by id, with each particle's cell (-1: none).
+struct Ties {
+    ties: Vec<(ParticleId, Tie)>,
     cells: Vec<i64>,
 }
 
-/// Says once per run, in the log, when the free particles outnumber those
-/// of the run's start (or resume) by 1% of all particles or more: cells, or
-/// parts of them, that left every wall's reach fly on at a speed set by
-/// their masses (`docs/accuracy.md`, "Below x10"). The margin keeps quiet
+impl Ties {
+    fn read<const D: usize>(sim: &Sim<D, PaperLaw>, frame: &tessera_io::Frame) -> Self {
+        let ties = sim.drag_ties();
+        let cells =
+            ties.iter().map(|(id, _)| frame.id.binary_search(&id.0).map_or(-1, |row| frame.cell[row])).collect();
+        Self { ties, cells }
+    }
+
+    fn free(&self) -> usize {
+        self.ties.iter().filter(|(_, t)| *t == Tie::Free).count()
+    }
+}
+
+/// Says once per run, in the log, when particles the drag held at an earlier
+/// measurement (through a wall, a fixed particle or a medium drag) are free
+/// now, 1% of the particles or more: cells, or parts of them, that left
+/// every wall's reach and fly on at a speed set by their masses
+/// (`docs/accuracy.md`, "Below x10"). Particles free from the start (a cell
+/// in open space, and what it grows) never count; the margin keeps quiet
 /// about the few nucleoplasm particles that drift apart inside a nucleus.
+#[derive(Default)]
 struct FreeWatch {
-    at_start: usize,
-    margin: usize,
+    held: BTreeSet<u64>,
     said: bool,
 }
 
 impl FreeWatch {
-    fn new(at_start: usize, particles: usize) -> Self {
-        Self { at_start, margin: particles.div_ceil(100).max(1), said: false }
-    }
-
-    /// Logs the warning if it is due now; returns whether it did.
-    fn check(&mut self, free: &FreeParticles, time: Real, step: u64) -> bool {
-        if self.said || free.count < self.at_start + self.margin {
+    /// Logs the warning if it is due at this measurement, and remembers the
+    /// particles held now; returns whether it warned.
+    fn check(&mut self, ties: &Ties, time: Real, step: u64) -> bool {
+        let lost: Vec<usize> = (0..ties.ties.len())
+            .filter(|&k| ties.ties[k].1 == Tie::Free && self.held.contains(&ties.ties[k].0.0))
+            .collect();
+        self.held.extend(ties.ties.iter().filter(|(_, t)| *t == Tie::Held).map(|(id, _)| id.0));
+        if self.said || lost.len() < ties.ties.len().div_ceil(100).max(1) {
             return false;
         }
         self.said = true;
-        let cells: Vec<String> =
-            free.cells.iter().map(|c| if *c < 0 { "none".into() } else { c.to_string() }).collect();
+        let mut cells: Vec<i64> = lost.iter().map(|&k| ties.cells[k]).collect();
+        cells.sort_unstable();
+        cells.dedup();
+        let cells: Vec<String> = cells.iter().map(|c| if *c < 0 { "none".into() } else { c.to_string() }).collect();
         tracing::warn!(
             time_s = time,
             step,
-            particles = free.count,
+            particles = lost.len(),
             cells = %cells.join(" "),
-            "particles have left the reach of every wall, fixed particle and medium drag: eq 11's drag does not \
-             damp their group, which flies at its impulse over its mass, faster the lighter the masses \
-             (docs/accuracy.md); `free_particles` in metrics.csv counts them"
+            "particles the drag held have left the reach of every wall, fixed particle and medium drag: eq 11's \
+             drag does not damp their group, which flies at its impulse over its mass, faster the lighter the \
+             masses (docs/accuracy.md); `free_particles` in metrics.csv counts the free particles"
         );
         true
     }
@@ -305,16 +323,6 @@ impl Measurement {
         self.force.into_iter().for_each(|r| out.force.push(r));
         self.named
     }
-}
-
-/// The free particles and their cells (ids ascending in both).
-fn free_particles<const D: usize>(sim: &Sim<D, PaperLaw>, frame: &tessera_io::Frame) -> FreeParticles {
-    let ids = sim.free_particles();
-    let mut cells: Vec<i64> =
-        ids.iter().filter_map(|id| frame.id.binary_search(&id.0).ok().map(|row| frame.cell[row])).collect();
-    cells.sort_unstable();
-    cells.dedup();
-    FreeParticles { count: ids.len(), cells }
 }
 
 fn measure<const D: usize>(sim: &mut Sim<D, PaperLaw>, walls: &[WallInfo<D>], phase: &str) -> Measurement {
@@ -336,10 +344,10 @@ fn measure<const D: usize>(sim: &mut Sim<D, PaperLaw>, walls: &[WallInfo<D>], ph
         Some(l) => row.extend([l.buckles.to_string(), num(l.max_height * 1e6), l.detached_cells.to_string()]),
         None => row.extend([String::new(), String::new(), String::new()]),
     }
-    let free = free_particles(sim, &frame);
-    row.push(free.count.to_string());
-    let named_free = ("free_particles".to_string(), free.count as f64);
-    let mut m = Measurement { metrics: row, walls: Vec::new(), force: Vec::new(), named: Vec::new(), free };
+    let ties = Ties::read(sim, &frame);
+    row.push(ties.free().to_string());
+    let named_free = ("free_particles".to_string(), ties.free() as f64);
+    let mut m = Measurement { metrics: row, walls: Vec::new(), force: Vec::new(), named: Vec::new(), ties };
     m.named = metrics.iter().map(|(k, v)| (k.to_string(), *v)).collect();
     m.named.extend([
         ("cells".to_string(), cells.len() as f64),
@@ -672,7 +680,9 @@ fn drive<const D: usize>(
         }
     }
 
-    let mut free_watch = FreeWatch::new(sim.free_particles().len(), sim.positions().len());
+    let mut free_watch = FreeWatch::default();
+    let frame = observe::frame(sim);
+    free_watch.check(&Ties::read(sim, &frame), sim.clock().time, sim.clock().step);
     // the step as the run starts (or resumes); each phase's own is in `phases`
     let dt = sim.dt();
     let dts = phase_time_steps(sim, plan)?;
@@ -734,7 +744,7 @@ fn drive<const D: usize>(
             let clock = sim.clock();
             if plan.metrics.due(clock.step, before, clock.time) {
                 let m = measure(sim, &walls, &phase.name);
-                free_watch.check(&m.free, clock.time, clock.step);
+                free_watch.check(&m.ties, clock.time, clock.step);
                 m.record(&mut out);
             }
             if plan.frames.is_some_and(|f| f.due(clock.step, before, clock.time)) {
@@ -975,14 +985,29 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_free_particle_warning_comes_once_past_one_percent_of_the_start() {
-        let free = |count| FreeParticles { count, cells: vec![-1, 3] };
-        // 8 free at the start of 1000 particles: the margin is 10
-        let mut watch = FreeWatch::new(8, 1000);
-        assert!(!watch.check(&free(17), 1.0, 10));
-        assert!(watch.check(&free(18), 2.0, 20));
-        assert!(!watch.check(&free(500), 3.0, 30), "once per run");
-        // a scene of a few particles: any one more
-        assert!(FreeWatch::new(0, 20).check(&free(1), 0.0, 0));
+    fn the_free_particle_warning_comes_once_for_particles_held_before() {
+        // 200 particles of cells 0 and 1; `held` of them held, `free` from `first_free` on free
+        let ties = |held: usize, first_free: usize| {
+            let tie = |k: usize| {
+                if k < held {
+                    Tie::Held
+                } else if k >= first_free {
+                    Tie::Free
+                } else {
+                    Tie::Alone
+                }
+            };
+            Ties {
+                ties: (0..200).map(|k| (ParticleId(k as u64), tie(k))).collect(),
+                cells: (0..200).map(|k| (k / 100) as i64).collect(),
+            }
+        };
+        let mut watch = FreeWatch::default();
+        // 100 free from the start (a cell in open space): nothing to say
+        assert!(!watch.check(&ties(100, 100), 0.0, 0));
+        // one particle held before is free now: under the 1% margin (2 of 200)
+        assert!(!watch.check(&ties(99, 99), 1.0, 10));
+        assert!(watch.check(&ties(90, 90), 2.0, 20));
+        assert!(!watch.check(&ties(0, 0), 3.0, 30), "once per run");
     }
 }

@@ -25,19 +25,29 @@ pub struct KindDrag<'a> {
     pub fixed: &'a [bool],
 }
 
-/// For each particle, whether it is free: mobile, with no medium drag,
-/// counting at least one other particle in its drag (eq 8: the pairs within
-/// each side's influence range), and with no chain of drag neighbours that
-/// leads to a wall (one that counts in the drag), a fixed particle or a
-/// particle with a medium drag. A particle that counts no neighbour at all
-/// feels neither force nor drag from one and keeps its velocity; it is not
-/// counted. `list` must hold every pair within range, as the step's
-/// neighbour list does.
+/// What the drag ties a particle to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tie {
+    /// Held: fixed, with a medium drag, or with a chain of drag neighbours
+    /// that leads to a wall (one that counts in the drag), a fixed particle
+    /// or a particle with a medium drag.
+    Held,
+    /// Free: mobile, counting at least one other particle in its drag (eq 8:
+    /// the pairs within each side's influence range), and not held. Its
+    /// group keeps a weighted momentum against the drag.
+    Free,
+    /// Alone: not held, and counting no neighbour at all; it feels neither
+    /// force nor drag from one and keeps its velocity.
+    Alone,
+}
+
+/// What the drag ties each particle to. `list` must hold every pair within
+/// range, as the step's neighbour list does.
 ///
 /// ```
 /// use tessera_core::{Boundary, KindRegistry, Vector};
 /// use tessera_mechanics::{InteractionSpec, InteractionTable, PackedParticles, PaperLaw, Wall};
-/// use tessera_mechanics::anchoring::{KindDrag, free_particles};
+/// use tessera_mechanics::anchoring::{KindDrag, Tie, drag_ties};
 /// use tessera_spatial::VerletList;
 ///
 /// let kinds = KindRegistry::paper();
@@ -60,10 +70,10 @@ pub struct KindDrag<'a> {
 /// let medium: Vec<f64> = kinds.iter().map(|(_, k)| k.medium_drag).collect();
 /// let fixed: Vec<bool> = kinds.iter().map(|(_, k)| k.fixed).collect();
 /// let drag = KindDrag { beta: &beta, medium: &medium, fixed: &fixed };
-/// let free = free_particles(&PaperLaw::default(), &table, &drag, &p, &list, &[floor], 0.0);
-/// assert_eq!(free, [false, false, true, true, false]);
+/// let ties = drag_ties(&PaperLaw::default(), &table, &drag, &p, &list, &[floor], 0.0);
+/// assert_eq!(ties, [Tie::Held, Tie::Held, Tie::Free, Tie::Free, Tie::Alone]);
 /// ```
-pub fn free_particles<L: PairLaw, const D: usize>(
+pub fn drag_ties<L: PairLaw, const D: usize>(
     law: &L,
     table: &InteractionTable<L>,
     drag: &KindDrag,
@@ -71,7 +81,7 @@ pub fn free_particles<L: PairLaw, const D: usize>(
     list: &VerletList,
     walls: &[Wall<D>],
     t: Real,
-) -> Vec<bool> {
+) -> Vec<Tie> {
     let n = p.len();
     let kind = |i: usize| p.kind[i] as usize;
     let pulled = |i: usize| drag.beta[kind(i)] > 0.0;
@@ -130,7 +140,13 @@ pub fn free_particles<L: PairLaw, const D: usize>(
             }
         }
     }
-    (0..n).map(|i| counts_one[i] && !anchored[i]).collect()
+    (0..n)
+        .map(|i| match (anchored[i], counts_one[i]) {
+            (true, _) => Tie::Held,
+            (false, true) => Tie::Free,
+            (false, false) => Tie::Alone,
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -150,7 +166,7 @@ mod tests {
         kinds
     }
 
-    /// `free_particles` for particles of kinds `kind` at heights `height`
+    /// Which of the particles are free, for particles of kinds `kind` at heights `height`
     /// (um, on one vertical line), above a floor when `floor`.
     fn free(height: &[Real], kind: &[&str], floor: bool, kinds: &KindRegistry) -> Vec<bool> {
         let law = PaperLaw::default();
@@ -185,7 +201,7 @@ mod tests {
         let medium: Vec<Real> = kinds.iter().map(|(_, k)| k.medium_drag).collect();
         let fixed: Vec<bool> = kinds.iter().map(|(_, k)| k.fixed).collect();
         let drag = KindDrag { beta: &beta, medium: &medium, fixed: &fixed };
-        free_particles(&law, &table, &drag, &p, &list, &walls, 0.0)
+        drag_ties(&law, &table, &drag, &p, &list, &walls, 0.0).into_iter().map(|t| t == Tie::Free).collect()
     }
 
     /// Heights of a column of six particles 2.2 um apart (R = 0.25 um,

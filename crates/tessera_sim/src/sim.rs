@@ -6,7 +6,7 @@ use tessera_core::{
 };
 use tessera_mechanics::{
     CriticalStep, PairLaw, Wall, WallReaction,
-    anchoring::{KindDrag, free_particles},
+    anchoring::{KindDrag, Tie, drag_ties},
 };
 
 use crate::{
@@ -320,26 +320,30 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         self.world.get_resource_mut::<crate::StageTimes>()
     }
 
-    /// The particles nothing damps as a group, sorted by id: mobile, with no
-    /// medium drag, counting a neighbour in their drag, and with no chain of
-    /// drag neighbours (eq 8) that leads to a wall, a fixed particle or a
-    /// particle with a medium drag ([`tessera_mechanics::anchoring`]). Eq 11's drag keeps such a group's
-    /// weighted momentum, so the group flies at its impulse over its mass.
-    /// The state is that of the last step; the answer costs a pass over the
-    /// neighbour list, so ask at output times, not every step.
+    /// What the drag ties each particle to, sorted by id
+    /// ([`tessera_mechanics::anchoring`]). A [`Tie::Free`] particle is
+    /// mobile, has no medium drag, counts a neighbour in its drag, and no
+    /// chain of drag neighbours (eq 8) leads from it to a wall, a fixed
+    /// particle or a particle with a medium drag: eq 11's drag keeps its
+    /// group's weighted momentum, so the group flies at its impulse over its
+    /// mass. The state is that of the last step; the answer costs a pass over
+    /// the neighbour list, so ask at output times, not every step.
     ///
     /// ```
     /// use tessera_core::{KindRegistry, ParticleId, Vector};
+    /// use tessera_mechanics::anchoring::Tie;
     /// use tessera_sim::{ParticleSpec, SimBuilder};
     /// let kinds = KindRegistry::paper();
     /// let c = kinds.id("C").unwrap();
     /// let mut b = SimBuilder::<2>::new().threads(1);
-    /// // two particles in range of each other, and nothing else: nothing damps the pair
+    /// // two particles in range of each other, and one alone far from them
     /// b.add_particle(ParticleSpec::new(c, Vector::<2>::new(0.0, 20e-6)));
     /// b.add_particle(ParticleSpec::new(c, Vector::<2>::new(0.6e-6, 20e-6)));
-    /// assert_eq!(b.build().unwrap().free_particles(), [ParticleId(0), ParticleId(1)]);
+    /// b.add_particle(ParticleSpec::new(c, Vector::<2>::new(0.0, 90e-6)));
+    /// let ties = b.build().unwrap().drag_ties();
+    /// assert_eq!(ties, [(ParticleId(0), Tie::Free), (ParticleId(1), Tie::Free), (ParticleId(2), Tie::Alone)]);
     /// ```
-    pub fn free_particles(&self) -> Vec<ParticleId> {
+    pub fn drag_ties(&self) -> Vec<(ParticleId, Tie)> {
         let model = self.world.resource::<Model<L>>();
         let packed = self.world.resource::<Packed<D>>();
         let list = &self.world.resource::<Neighbourhood<D>>().list;
@@ -347,12 +351,10 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         let medium: Vec<Real> = model.kinds.iter().map(|(_, k)| k.medium_drag).collect();
         let fixed: Vec<bool> = model.kinds.iter().map(|(_, k)| k.fixed).collect();
         let drag = KindDrag { beta: &model.beta, medium: &medium, fixed: &fixed };
-        let view = packed.view();
-        let free = free_particles(&model.law, &model.table, &drag, &view, list, walls, self.clock().time);
-        let mut ids: Vec<ParticleId> =
-            free.iter().zip(&packed.id).filter(|&(&f, _)| f).map(|(_, &id)| ParticleId(id)).collect();
-        ids.sort_unstable();
-        ids
+        let ties = drag_ties(&model.law, &model.table, &drag, &packed.view(), list, walls, self.clock().time);
+        let mut out: Vec<(ParticleId, Tie)> = packed.id.iter().map(|&id| ParticleId(id)).zip(ties).collect();
+        out.sort_unstable_by_key(|&(id, _)| id);
+        out
     }
 
     /// Directed neighbour-list entries (pairs within range plus skin).
