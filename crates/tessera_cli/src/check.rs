@@ -1,10 +1,12 @@
 //! `tessera check`: validates a scene and prints what a run of it would be:
 //! kinds, particle counts, the critical and chosen time steps, the expected
-//! steps, and neighbour and memory estimates.
+//! steps, neighbour and memory estimates, and the particles the drag leaves
+//! free.
 
 use std::{fmt::Write, path::Path};
 
 use tessera_core::KindId;
+use tessera_mechanics::anchoring::Tie;
 use tessera_scene::{PreparedPhase, Scene};
 
 use crate::{
@@ -91,6 +93,12 @@ fn report<const D: usize>(scene: &Scene) -> Result<String, CliError> {
     let entries = sim.neighbour_entries();
     let n = plan.particle_count.max(1);
     let _ = writeln!(out, "neighbour entries: {entries} ({:.1} per particle)", entries as f64 / n as f64);
+    let free = sim.drag_ties().iter().filter(|(_, t)| *t == Tie::Free).count();
+    let _ = writeln!(
+        out,
+        "free particles: {free} (no wall, fixed particle or medium drag holds them through the drag, so \
+         nothing damps their flight; `free_particles` in docs/run-directory.md)"
+    );
     // packed buffers (~14 vectors and scalars of 8 bytes per particle and dimension), the list, the ECS
     let bytes = plan.particle_count * (16 * D * 8 + 64) + entries * 4 + plan.particle_count * 160;
     let _ = writeln!(out, "memory estimate: {:.1} MiB", bytes as f64 / (1024.0 * 1024.0));

@@ -240,9 +240,15 @@ fn binary_exit_codes_and_messages() {
     let ok = tessera(&["check", s]);
     assert_eq!(ok.status.code(), Some(0));
     let report = String::from_utf8_lossy(&ok.stdout);
-    for needle in
-        ["particles: 65", "critical dt:", "chosen dt:", "expected steps:", "neighbour entries:", "memory estimate:"]
-    {
+    for needle in [
+        "particles: 65",
+        "critical dt:",
+        "chosen dt:",
+        "expected steps:",
+        "neighbour entries:",
+        "free particles: 0",
+        "memory estimate:",
+    ] {
         assert!(report.contains(needle), "check report lacks `{needle}`:\n{report}");
     }
 
