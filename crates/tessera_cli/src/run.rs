@@ -287,13 +287,18 @@ struct FreeWatch {
 }
 
 impl FreeWatch {
+    /// Remembers the particles held now.
+    fn remember(&mut self, ties: &[(ParticleId, Tie)]) {
+        self.held.extend(ties.iter().filter(|(_, t)| *t == Tie::Held).map(|(id, _)| id.0));
+    }
+
     /// Logs the warning if it is due at this measurement, and remembers the
     /// particles held now; returns whether it warned.
     fn check(&mut self, ties: &Ties, time: Real, step: u64) -> bool {
         let lost: Vec<usize> = (0..ties.ties.len())
             .filter(|&k| ties.ties[k].1 == Tie::Free && self.held.contains(&ties.ties[k].0.0))
             .collect();
-        self.held.extend(ties.ties.iter().filter(|(_, t)| *t == Tie::Held).map(|(id, _)| id.0));
+        self.remember(&ties.ties);
         if self.said || lost.len() < ties.ties.len().div_ceil(100).max(1) {
             return false;
         }
@@ -345,8 +350,9 @@ fn measure<const D: usize>(sim: &mut Sim<D, PaperLaw>, walls: &[WallInfo<D>], ph
         None => row.extend([String::new(), String::new(), String::new()]),
     }
     let ties = Ties::read(sim, &frame);
-    row.push(ties.free().to_string());
-    let named_free = ("free_particles".to_string(), ties.free() as f64);
+    let free = ties.free();
+    row.push(free.to_string());
+    let named_free = ("free_particles".to_string(), free as f64);
     let mut m = Measurement { metrics: row, walls: Vec::new(), force: Vec::new(), named: Vec::new(), ties };
     m.named = metrics.iter().map(|(k, v)| (k.to_string(), *v)).collect();
     m.named.extend([
@@ -681,8 +687,7 @@ fn drive<const D: usize>(
     }
 
     let mut free_watch = FreeWatch::default();
-    let frame = observe::frame(sim);
-    free_watch.check(&Ties::read(sim, &frame), sim.clock().time, sim.clock().step);
+    free_watch.remember(&sim.drag_ties());
     // the step as the run starts (or resumes); each phase's own is in `phases`
     let dt = sim.dt();
     let dts = phase_time_steps(sim, plan)?;

@@ -9,7 +9,7 @@
 //! x10"). This is a diagnostic, computed when an output asks for it, never
 //! inside the step.
 
-use tessera_core::{Boundary, Real, Vector, boundary::near_image};
+use tessera_core::Real;
 use tessera_spatial::VerletList;
 
 use crate::{InteractionTable, PackedParticles, PairLaw, Relation, Wall};
@@ -96,13 +96,9 @@ pub fn drag_ties<L: PairLaw, const D: usize>(
                     }))
         })
         .collect();
-    // pulled_by[j]: the particles that count j as a drag neighbour, so that j's anchoring reaches them
+    // (j, i): i counts j as a drag neighbour, so j's anchoring reaches i
     let mut edges: Vec<(u32, u32)> = Vec::new();
     let mut counts_one = vec![false; n];
-    let lengths = match p.boundary {
-        Boundary::Periodic { lengths, .. } => lengths,
-        Boundary::Open => Vector::<D>::zeros(),
-    };
     for i in 0..n {
         for &j in list.forward(i) {
             let j = j as usize;
@@ -110,7 +106,7 @@ pub fn drag_ties<L: PairLaw, const D: usize>(
             else {
                 continue;
             };
-            let r = near_image(p.position[j] - p.position[i], &lengths).norm();
+            let r = p.boundary.separation(p.position[j] - p.position[i]).norm();
             let contact = p.radius[i] + p.radius[j];
             if pulled(i) && r <= contact + law.range(c_ij) {
                 edges.push((j as u32, i as u32));
@@ -152,7 +148,7 @@ pub fn drag_ties<L: PairLaw, const D: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use tessera_core::{KindParams, KindRegistry};
+    use tessera_core::{Boundary, KindParams, KindRegistry, Vector};
 
     use crate::{InteractionSpec, PaperLaw};
 
