@@ -17,7 +17,7 @@
 
 use serde::{Deserialize, Serialize};
 use tessera::core::{KindParams, KindRegistry, ParameterError, Real, Vector};
-use tessera::mechanics::{InteractionSpec, PairLaw};
+use tessera::mechanics::{InteractionSpec, PairLaw, law::Lanes};
 use tessera::prelude::{Boundary, Integrator, ParticleSpec, SimBuilder, TimeStepPolicy};
 
 /// Radius classes.
@@ -153,6 +153,15 @@ impl PairLaw for WorkloadLaw {
         } else {
             0.0
         }
+    }
+
+    /// Both regimes for every lane, then the one each lane is in: no branch.
+    #[inline]
+    fn forces(&self, c: &WorkloadCoefficients, alpha: Lanes, r_star: Lanes) -> Lanes {
+        let hertz = Lanes::splat(-c.hertz) * (r_star * alpha).sqrt() * alpha;
+        let attraction = Lanes::splat(-c.attraction) * alpha;
+        let beyond = Lanes::splat(-c.range);
+        alpha.simd_ge(Lanes::ZERO).select(hertz, alpha.simd_ge(beyond).select(attraction, Lanes::ZERO))
     }
 
     #[inline]
@@ -335,6 +344,31 @@ mod tests {
         // gap 1: attraction K_A * 1
         assert!((law.force(&c, -1.0, 0.07) - 0.001).abs() < 1e-15);
         assert_eq!(law.force(&c, -2.01, 0.07), 0.0);
+    }
+
+    #[test]
+    fn the_forces_in_lanes_are_the_scalar_forces_to_the_bit() {
+        // the force pass in lanes relies on it (kernel::forward_pass_in_lanes);
+        // the edges of each regime, both sides, and a lane beyond the range
+        // whose radius is zero, as the pass leaves it out of contact
+        for workload in [Workload::HertzShort, Workload::LongAttraction] {
+            let law = workload.law();
+            let r0 = kinds().get(tessera::core::KindId(0)).clone();
+            let c = law.mix(&r0, &r0, true).unwrap();
+            let edge = -c.range;
+            let alphas = [-2.5, edge.next_down(), edge, edge.next_up(), -1.0, -1e-9, -0.0, 0.0, 1e-12, 0.013, 0.3];
+            for chunk in alphas.chunks(2) {
+                for r_star in [0.0, 0.07, 0.13] {
+                    let alpha: [Real; 4] =
+                        std::array::from_fn(|l| chunk[l % chunk.len()] * if l < 2 { 1.0 } else { 0.5 });
+                    let forces = law.forces(&c, Lanes::new(alpha), Lanes::splat(r_star)).to_array();
+                    for (l, a) in alpha.into_iter().enumerate() {
+                        let scalar = law.force(&c, a, r_star);
+                        assert_eq!(forces[l].to_bits(), scalar.to_bits(), "{workload:?} at alpha {a}, r_star {r_star}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

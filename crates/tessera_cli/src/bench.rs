@@ -6,7 +6,7 @@
 use std::time::Instant;
 
 use tessera_bench::workload::{self, Workload};
-use tessera_core::{Boundary, Position, Radius, Real, Vector};
+use tessera_core::{Boundary, Particle, Position, Radius, Real, Vector, Velocity};
 use tessera_mechanics::PairLaw;
 use tessera_sim::Sim;
 use tessera_spatial::VerletList;
@@ -44,6 +44,10 @@ pub struct BenchReport {
     pub steps: u64,
     /// Wall time per stage of the step over the timed steps, s, in step order.
     pub stages: Vec<(String, Real)>,
+    /// FNV-1a of the bits of every final position and velocity, in particle
+    /// id order: two builds, thread counts or versions that give the same
+    /// digest gave the same numbers.
+    pub digest: u64,
 }
 
 impl BenchReport {
@@ -70,8 +74,8 @@ impl BenchReport {
             format!("stage_share {}", shares.join(" ")),
             format!(
                 "loop_time_s={:.6} neighbours_per_particle_start={:.2} neighbours_per_particle_end={:.2} \
-                 listed_per_particle={:.2} list_builds={}",
-                self.loop_time, self.neighbours.0, self.neighbours.1, self.listed, self.rebuilds
+                 listed_per_particle={:.2} list_builds={} state_digest={:016x}",
+                self.loop_time, self.neighbours.0, self.neighbours.1, self.listed, self.rebuilds, self.digest
             ),
             format!(
                 "particle_steps_per_s={:.6e} pair_evals_per_s={:.6e}",
@@ -120,6 +124,7 @@ pub fn bench(options: &BenchOptions) -> Result<BenchReport, CliError> {
         .map(|t| t.stages().map(|(set, d)| (format!("{set:?}").to_lowercase(), d.as_secs_f64())).collect())
         .unwrap_or_default();
     let end = in_cutoff(&mut sim, w, &boundary);
+    let digest = state_digest(&mut sim);
     let n = options.n as Real;
     Ok(BenchReport {
         loop_time,
@@ -129,8 +134,26 @@ pub fn bench(options: &BenchOptions) -> Result<BenchReport, CliError> {
         n: options.n,
         steps: options.steps,
         stages,
+        digest,
     })
 }
+
+/// [`BenchReport::digest`] of the simulation's state.
+fn state_digest<L: PairLaw>(sim: &mut Sim<2, L>) -> u64 {
+    let world = sim.world();
+    let Some(mut query) = world.try_query::<(&Particle, &Position<2>, &Velocity<2>)>() else {
+        return FNV_OFFSET;
+    };
+    let mut state: Vec<(u64, [Real; 4])> =
+        query.iter(world).map(|(id, x, v)| (id.0.0, [x.0.x, x.0.y, v.0.x, v.0.y])).collect();
+    state.sort_unstable_by_key(|&(id, _)| id);
+    let words = state.iter().flat_map(|(id, values)| std::iter::once(*id).chain(values.iter().map(|v| v.to_bits())));
+    words.flat_map(u64::to_le_bytes).fold(FNV_OFFSET, |hash, byte| (hash ^ byte as u64).wrapping_mul(FNV_PRIME))
+}
+
+/// FNV-1a's 64-bit offset basis and prime.
+const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
 
 /// Directed pairs within the workload's cutoff (`R_i + R_j` plus its range).
 fn in_cutoff<L: PairLaw>(sim: &mut Sim<2, L>, w: Workload, boundary: &Boundary<2>) -> usize {

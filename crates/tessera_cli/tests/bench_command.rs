@@ -26,6 +26,16 @@ fn a_small_run_prints_the_kits_last_line() {
 }
 
 #[test]
+fn the_state_digest_is_the_same_on_one_thread_and_two_and_tells_runs_apart() {
+    let one = bench(&options("hertz-short", 1000)).unwrap();
+    let two = bench(&BenchOptions { threads: 2, ..options("hertz-short", 1000) }).unwrap();
+    let longer = bench(&BenchOptions { steps: 21, ..options("hertz-short", 1000) }).unwrap();
+    assert_eq!(one.digest, two.digest, "the same numbers on any thread count");
+    assert_ne!(one.digest, longer.digest, "one more step moves the particles");
+    assert!(one.lines()[1].contains(&format!("state_digest={:016x}", one.digest)), "{}", one.lines()[1]);
+}
+
+#[test]
 fn bad_workloads_and_sizes_are_bad_input() {
     for (w, n, names) in [("hertz-long", 1000, "WORKLOAD"), ("hertz-short", 1001, "--n"), ("hertz-short", 0, "--n")] {
         let e = bench(&options(w, n)).unwrap_err();

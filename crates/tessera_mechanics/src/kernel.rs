@@ -23,7 +23,7 @@ use tessera_spatial::{Absorb, VerletList, Window, for_each_pair};
 
 use crate::{
     InteractionTable, PairLaw, Relation,
-    law::equivalent_radius,
+    law::{Lanes, equivalent_radius},
     timestep::{
         BoundTerms, ContactSums, Contacts, CriticalStep, Dynamics, NoBound, PairShares, SceneExtent, Share, Stiffnesses,
     },
@@ -211,6 +211,9 @@ impl<const D: usize> Stored<D> for PairSum<D> {
 /// What a pass gathers into for one particle: [`PairSum`], or the force
 /// alone ([`PairForce`]).
 pub(crate) trait Gather<const D: usize>: Absorb + Clone + Default + Send + Sync {
+    /// Whether the sums are the force alone ([`PairForce`]).
+    const FORCE_ONLY: bool = false;
+
     /// Adds one pair's force `push` (of magnitude `f` along the line of
     /// centres, overlap `alpha`), with the partner's velocity for the drag.
     fn add_side<const DRAG: bool, const CONTACT: bool>(
@@ -262,6 +265,8 @@ impl<const D: usize, S: Gather<D>, C: ContactSums> Gather<D> for Bounded<S, C> {
 }
 
 impl<const D: usize> Gather<D> for PairForce<D> {
+    const FORCE_ONLY: bool = true;
+
     #[inline]
     fn add_side<const DRAG: bool, const CONTACT: bool>(&mut self, push: Vector<D>, _: Real, _: Real, _: &Vector<D>) {
         self.0 += push;
@@ -512,10 +517,10 @@ fn gather<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, const CONT
 ) {
     match table.uniform() {
         Some(c) => for_each_pair(list, out, |rows, window| {
-            forward_passes::<L, D, S, DRAG, CONTACT>(law, &Uniform(c), bound, p, list, rows, window)
+            forward_passes::<L, D, S, DRAG, CONTACT, B>(law, &Uniform(c), bound, p, list, rows, window)
         }),
         None => for_each_pair(list, out, |rows, window| {
-            forward_passes::<L, D, S, DRAG, CONTACT>(law, &Lookup(table), bound, p, list, rows, window)
+            forward_passes::<L, D, S, DRAG, CONTACT, B>(law, &Lookup(table), bound, p, list, rows, window)
         }),
     }
 }
@@ -523,16 +528,31 @@ fn gather<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, const CONT
 /// The forward passes of the particles `rows`, each taking periodic images
 /// only where its row crossed a face of a periodic box ([`VerletList::crosses_face`]).
 #[inline]
-fn forward_passes<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, const CONTACT: bool>(
+fn forward_passes<
+    L: PairLaw,
+    const D: usize,
+    S: Gather<D>,
+    const DRAG: bool,
+    const CONTACT: bool,
+    B: PairShares<L, D>,
+>(
     law: &L,
     coefficients: &impl PairCoefficients<L::Coefficients>,
-    bound: &impl PairShares<L, D>,
+    bound: &B,
     p: &PackedParticles<D>,
     list: &VerletList,
     rows: Range<usize>,
     window: &mut Window<S>,
 ) {
-    if bound.at_force() {
+    if let Some(c) = coefficients.shared().filter(|_| S::FORCE_ONLY && !(DRAG || CONTACT || B::GATHERS)) {
+        for i in rows {
+            if list.crosses_face(i) {
+                forward_pass_in_lanes::<L, D, S, true>(law, c, p, list, i, window)
+            } else {
+                forward_pass_in_lanes::<L, D, S, false>(law, c, p, list, i, window)
+            }
+        }
+    } else if bound.at_force() {
         for i in rows {
             if list.crosses_face(i) {
                 forward_pass::<L, D, S, DRAG, CONTACT, true, true>(law, coefficients, bound, p, list, i, window)
@@ -559,6 +579,12 @@ pub(crate) trait PairCoefficients<C> {
     /// for the force on `j` from `i`, and whether the two are equal; `None`
     /// when the pair does not interact.
     fn pair(&self, kind: &[u16], cell: &[u64], ki: u16, ci: u64, j: usize) -> Option<(&C, &C, bool)>;
+
+    /// The one set every pair shares, where there is one.
+    #[inline]
+    fn shared(&self) -> Option<&C> {
+        None
+    }
 }
 
 /// Coefficients by kinds and relation, from the table.
@@ -585,6 +611,39 @@ impl<C> PairCoefficients<C> for Uniform<'_, C> {
     #[inline]
     fn pair(&self, _: &[u16], _: &[u64], _: u16, _: u64, _: usize) -> Option<(&C, &C, bool)> {
         Some((self.0, self.0, true))
+    }
+
+    #[inline]
+    fn shared(&self) -> Option<&C> {
+        Some(self.0)
+    }
+}
+
+/// What every pair of one row reads of its particle `i`.
+struct Row<const D: usize> {
+    i: usize,
+    x: Vector<D>,
+    radius: Real,
+    kind: u16,
+    cell: u64,
+    /// The periodic box's side lengths (zero in open space).
+    lengths: Vector<D>,
+}
+
+impl<const D: usize> Row<D> {
+    #[inline(always)]
+    fn of(p: &PackedParticles<D>, i: usize) -> Self {
+        let lengths = match p.boundary {
+            Boundary::Periodic { lengths, .. } => lengths,
+            Boundary::Open => Vector::<D>::zeros(),
+        };
+        Self { i, x: p.position[i], radius: p.radius[i], kind: p.kind[i], cell: p.cell[i], lengths }
+    }
+
+    /// The separation from this row's particle to `x`, imaged where `IMAGE`.
+    #[inline(always)]
+    fn separation<const IMAGE: bool>(&self, x: Vector<D>) -> Vector<D> {
+        if IMAGE { near_image(x - self.x, &self.lengths) } else { x - self.x }
     }
 }
 
@@ -613,88 +672,192 @@ fn forward_pass<
     i: usize,
     window: &mut Window<S>,
 ) {
-    let xi = p.position[i];
-    let ri = p.radius[i];
-    let ki = p.kind[i];
-    let ci = p.cell[i];
+    let row = Row::of(p, i);
     let mut mine = S::default();
-    let lengths = match p.boundary {
-        Boundary::Periodic { lengths, .. } => lengths,
-        Boundary::Open => Vector::<D>::zeros(),
-    };
     for &j in list.forward(i) {
-        let j = j as usize;
-        let Some((c_ij, c_ji, mirrored)) = coefficients.pair(p.kind, p.cell, ki, ci, j) else {
-            continue;
-        };
-        let rj = p.radius[j];
-        let d = if IMAGE { near_image(p.position[j] - xi, &lengths) } else { p.position[j] - xi };
-        let contact = ri + rj;
-        let reach_ij = contact + law.range(c_ij);
-        let reach_ji = if mirrored { reach_ij } else { contact + law.range(c_ji) };
-        let r2 = d.norm_squared();
-        if !AT_FORCE {
-            // the bound counts a pair its margin brings in range, so before the range test
-            let [bound_i, bound_j] = bound.shares(law, (c_ij, c_ji, mirrored), p, i, j, r2);
-            add_share(&mut mine, bound_i);
-            if bound_j.is_some() {
-                add_share(window.at(j), bound_j);
-            }
-        }
-        let (to_i, to_j) = (r2 <= reach_ij * reach_ij, r2 <= reach_ji * reach_ji);
-        if !(to_i || to_j) {
-            continue;
-        }
-        // the unit vector n_IJ of eq 3 as d * scale: one division per pair
-        let (alpha, axis, scale) = if r2 > 0.0 {
-            let r = r2.sqrt();
-            (contact - r, d, 1.0 / r)
-        } else {
-            (contact, direction(d, p.id[i], p.id[j]).0, 1.0)
-        };
-        // the force of one direction and, where the bound is taken here, its
-        // tangent stiffness (with the equivalent radius the bound always reads)
-        let evaluate = |c: &L::Coefficients| {
-            let reads_radius = alpha >= 0.0 || law.radius_beyond_contact(c);
-            if !AT_FORCE {
-                let r_star = if reads_radius { equivalent_radius(ri, rj) } else { 0.0 };
-                return (law.force(c, alpha, r_star), 0.0);
-            }
-            let r_star = equivalent_radius(ri, rj);
-            if reads_radius {
-                law.force_and_max_stiffness(c, alpha, r_star)
-            } else {
-                (law.force(c, alpha, 0.0), law.max_stiffness(c, alpha, r_star))
-            }
-        };
-        if mirrored {
-            // one evaluation, equal and opposite (to_i == to_j here)
-            let (f, k) = evaluate(c_ij);
-            let push = axis * (f * scale);
-            mine.add_side::<DRAG, CONTACT>(push, f, alpha, &p.velocity[j]);
-            window.at(j).add_side::<DRAG, CONTACT>(-push, f, alpha, &p.velocity[i]);
-            if AT_FORCE {
-                add_share(&mut mine, bound.share(p, i, j, k));
-                add_share(window.at(j), bound.share(p, j, i, k));
-            }
-            continue;
-        }
-        if to_i {
-            let (f, k) = evaluate(c_ij);
-            mine.add_side::<DRAG, CONTACT>(axis * (f * scale), f, alpha, &p.velocity[j]);
-            if AT_FORCE {
-                add_share(&mut mine, bound.share(p, i, j, k));
-            }
-        }
-        if to_j {
-            let (f, k) = evaluate(c_ji);
-            window.at(j).add_side::<DRAG, CONTACT>(-(axis * (f * scale)), f, alpha, &p.velocity[i]);
-            if AT_FORCE {
-                add_share(window.at(j), bound.share(p, j, i, k));
-            }
-        }
+        pair::<L, D, S, DRAG, CONTACT, IMAGE, AT_FORCE>(
+            law,
+            coefficients,
+            bound,
+            p,
+            &row,
+            j as usize,
+            &mut mine,
+            window,
+        );
     }
     window.at(i).absorb(&mine);
+}
+
+/// One forward pair (`row.i`, `j`) of [`forward_pass`]: its terms added to
+/// `mine` (the row's sums, absorbed at the row's end) and to `j`'s.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn pair<
+    L: PairLaw,
+    const D: usize,
+    S: Gather<D>,
+    const DRAG: bool,
+    const CONTACT: bool,
+    const IMAGE: bool,
+    const AT_FORCE: bool,
+>(
+    law: &L,
+    coefficients: &impl PairCoefficients<L::Coefficients>,
+    bound: &impl PairShares<L, D>,
+    p: &PackedParticles<D>,
+    row: &Row<D>,
+    j: usize,
+    mine: &mut S,
+    window: &mut Window<S>,
+) {
+    let (i, ri) = (row.i, row.radius);
+    let Some((c_ij, c_ji, mirrored)) = coefficients.pair(p.kind, p.cell, row.kind, row.cell, j) else {
+        return;
+    };
+    let rj = p.radius[j];
+    let d = row.separation::<IMAGE>(p.position[j]);
+    let contact = ri + rj;
+    let reach_ij = contact + law.range(c_ij);
+    let reach_ji = if mirrored { reach_ij } else { contact + law.range(c_ji) };
+    let r2 = d.norm_squared();
+    if !AT_FORCE {
+        // the bound counts a pair its margin brings in range, so before the range test
+        let [bound_i, bound_j] = bound.shares(law, (c_ij, c_ji, mirrored), p, i, j, r2);
+        add_share(mine, bound_i);
+        if bound_j.is_some() {
+            add_share(window.at(j), bound_j);
+        }
+    }
+    let (to_i, to_j) = (r2 <= reach_ij * reach_ij, r2 <= reach_ji * reach_ji);
+    if !(to_i || to_j) {
+        return;
+    }
+    // the unit vector n_IJ of eq 3 as d * scale: one division per pair
+    let (alpha, axis, scale) = if r2 > 0.0 {
+        let r = r2.sqrt();
+        (contact - r, d, 1.0 / r)
+    } else {
+        (contact, direction(d, p.id[i], p.id[j]).0, 1.0)
+    };
+    // the force of one direction and, where the bound is taken here, its
+    // tangent stiffness (with the equivalent radius the bound always reads)
+    let evaluate = |c: &L::Coefficients| {
+        let reads_radius = alpha >= 0.0 || law.radius_beyond_contact(c);
+        if !AT_FORCE {
+            let r_star = if reads_radius { equivalent_radius(ri, rj) } else { 0.0 };
+            return (law.force(c, alpha, r_star), 0.0);
+        }
+        let r_star = equivalent_radius(ri, rj);
+        if reads_radius {
+            law.force_and_max_stiffness(c, alpha, r_star)
+        } else {
+            (law.force(c, alpha, 0.0), law.max_stiffness(c, alpha, r_star))
+        }
+    };
+    if mirrored {
+        // one evaluation, equal and opposite (to_i == to_j here)
+        let (f, k) = evaluate(c_ij);
+        let push = axis * (f * scale);
+        mine.add_side::<DRAG, CONTACT>(push, f, alpha, &p.velocity[j]);
+        window.at(j).add_side::<DRAG, CONTACT>(-push, f, alpha, &p.velocity[i]);
+        if AT_FORCE {
+            add_share(mine, bound.share(p, i, j, k));
+            add_share(window.at(j), bound.share(p, j, i, k));
+        }
+        return;
+    }
+    if to_i {
+        let (f, k) = evaluate(c_ij);
+        mine.add_side::<DRAG, CONTACT>(axis * (f * scale), f, alpha, &p.velocity[j]);
+        if AT_FORCE {
+            add_share(mine, bound.share(p, i, j, k));
+        }
+    }
+    if to_j {
+        let (f, k) = evaluate(c_ji);
+        window.at(j).add_side::<DRAG, CONTACT>(-(axis * (f * scale)), f, alpha, &p.velocity[i]);
+        if AT_FORCE {
+            add_share(window.at(j), bound.share(p, j, i, k));
+        }
+    }
+}
+
+/// Pairs evaluated side by side by [`forward_pass_in_lanes`].
+const LANES: usize = 4;
+
+/// [`forward_pass`] for the pass that gathers the force alone, with no
+/// bound, in a scene whose pairs share the coefficients `c`: its pairs
+/// [`LANES`] at a time ([`Lanes`]), each lane computed by the same
+/// operations as [`pair`] (so the sums are the same bits), without a branch
+/// on the range or on the law's regimes, so that the square roots and
+/// divisions of the lanes run side by side. The lanes' terms are then added
+/// one by one, in the list's order. A pair out of range adds `+0` to the
+/// row, which leaves a sum that started at `+0` as it is, and `-0` to its
+/// partner, which leaves any sum as it is.
+#[inline(always)]
+fn forward_pass_in_lanes<L: PairLaw, const D: usize, S: Gather<D>, const IMAGE: bool>(
+    law: &L,
+    c: &L::Coefficients,
+    p: &PackedParticles<D>,
+    list: &VerletList,
+    i: usize,
+    window: &mut Window<S>,
+) {
+    let row = Row::of(p, i);
+    let ri = Lanes::splat(row.radius);
+    let range = Lanes::splat(law.range(c));
+    let radius_beyond_contact = law.radius_beyond_contact(c);
+    let mut mine = S::default();
+    let partners = list.forward(i);
+    let mut chunks = partners.chunks_exact(LANES);
+    for js in &mut chunks {
+        let j: [usize; LANES] = std::array::from_fn(|l| js[l] as usize);
+        let x: [Vector<D>; LANES] = j.map(|j| p.position[j]);
+        // the separations, axis by axis across the lanes
+        let d: [Lanes; D] = std::array::from_fn(|k| {
+            let d = Lanes::new(x.map(|x| x[k])) - Lanes::splat(row.x[k]);
+            if IMAGE { near_image_lanes(d, row.lengths[k]) } else { d }
+        });
+        let rj = Lanes::new(j.map(|j| p.radius[j]));
+        let r2 = d.iter().fold(Lanes::ZERO, |r2, &d| r2 + d * d);
+        let contact = ri + rj;
+        let reach = contact + range;
+        let inside = r2.simd_le(reach * reach);
+        if (inside & r2.simd_eq(Lanes::ZERO)).any() {
+            // coincident particles take their axis by id: the scalar pair
+            for &j in &j {
+                pair::<L, D, S, false, false, IMAGE, false>(law, &Uniform(c), &NoBound, p, &row, j, &mut mine, window);
+            }
+            continue;
+        }
+        let r = r2.sqrt();
+        let alpha = contact - r;
+        let scale = Lanes::ONE / r;
+        // equivalent_radius, lane by lane
+        let r_star = rj.is_inf().select(ri, ri * rj / (ri + rj));
+        let r_star =
+            if radius_beyond_contact { r_star } else { alpha.simd_ge(Lanes::ZERO).select(r_star, Lanes::ZERO) };
+        let magnitude = inside.select(law.forces(c, alpha, r_star) * scale, Lanes::ZERO);
+        let push: [[Real; LANES]; D] = d.map(|d| (d * magnitude).to_array());
+        for (l, &j) in j.iter().enumerate() {
+            let push = Vector::<D>::from_fn(|k, _| push[k][l]);
+            *mine.force_mut() += push;
+            *window.at(j).force_mut() += -push;
+        }
+    }
+    for &j in chunks.remainder() {
+        pair::<L, D, S, false, false, IMAGE, false>(law, &Uniform(c), &NoBound, p, &row, j as usize, &mut mine, window);
+    }
+    window.at(i).absorb(&mine);
+}
+
+/// [`near_image`] of the lanes `d` along an axis of side `length`, by the
+/// same operations.
+#[inline(always)]
+fn near_image_lanes(d: Lanes, length: Real) -> Lanes {
+    let (half, length) = (Lanes::splat(0.5 * length), Lanes::splat(length));
+    d.simd_gt(half).select(d - length, d.simd_lt(-half).select(d + length, d))
 }
 
 /// Adds a side's share of the bound to its contacts, where it has one.
@@ -873,6 +1036,70 @@ mod tests {
                 assert_eq!(fused.source, own.source, "{case}");
                 assert!((0..n).all(|i| bounded.get(i) == alone.get(i)), "{case}: the same sums");
             }
+        }
+    }
+
+    /// The pass in lanes gives the bits of the pass pair by pair: in open
+    /// space and in a periodic box whose rows take images; for rows of every
+    /// length modulo the lanes; with pairs in overlap, in the attraction and
+    /// out of range in one chunk; and with a coincident pair (right after a
+    /// division), which the lanes hand to the scalar pair.
+    #[test]
+    fn pairs_in_lanes_are_the_bits_of_pairs_one_by_one() {
+        let (table, lattice, radius, periodic) = periodic_box();
+        let law = PaperLaw::default();
+        let c = table.uniform().expect("one kind");
+        let mut x = lattice;
+        // a daughter on top of its mother
+        x.push(x[210]);
+        let n = x.len();
+        let reach = 2.0 * radius + table.max_range();
+        let (v, r) = (vec![Vector::<2>::zeros(); n], vec![radius; n]);
+        let (kind, cell) = (vec![0u16; n], vec![CellId::NONE_PACKED; n]);
+        let id: Vec<u64> = (0..n as u64).collect();
+        for boundary in [Boundary::Open, periodic] {
+            // a skin wide enough to list pairs out of range beside those in it
+            let list = VerletList::build_in(&x, reach, 0.5 * radius, &boundary, |_, _| Some(reach));
+            let p =
+                PackedParticles { position: &x, velocity: &v, radius: &r, kind: &kind, cell: &cell, id: &id, boundary };
+            let mut lanes = vec![PairForce::default(); n];
+            for_each_pair(&list, &mut lanes, |rows, window| {
+                for i in rows {
+                    if list.crosses_face(i) {
+                        forward_pass_in_lanes::<PaperLaw, 2, PairForce<2>, true>(&law, c, &p, &list, i, window)
+                    } else {
+                        forward_pass_in_lanes::<PaperLaw, 2, PairForce<2>, false>(&law, c, &p, &list, i, window)
+                    }
+                }
+            });
+            let mut one_by_one = vec![PairForce::default(); n];
+            for_each_pair(&list, &mut one_by_one, |rows, window| {
+                for i in rows {
+                    forward_pass::<PaperLaw, 2, PairForce<2>, false, false, true, false>(
+                        &law,
+                        &Lookup(&table),
+                        &NoBound,
+                        &p,
+                        &list,
+                        i,
+                        window,
+                    )
+                }
+            });
+            let bits = |f: &[PairForce<2>]| f.iter().flat_map(|f| f.0.iter().map(|v| v.to_bits())).collect::<Vec<_>>();
+            assert_eq!(bits(&lanes), bits(&one_by_one), "{boundary:?}");
+            // what the comparison covers
+            let rests: std::collections::BTreeSet<usize> = (0..n).map(|i| list.forward(i).len() % LANES).collect();
+            assert_eq!(rests.len(), LANES, "rows of every length modulo the lanes: {rests:?}");
+            let gaps: Vec<Real> = (0..n)
+                .flat_map(|i| list.forward(i).iter().map(move |&j| (i, j as usize)))
+                .map(|(i, j)| boundary.separation(x[j] - x[i]).norm() - 2.0 * radius)
+                .collect();
+            assert!(gaps.iter().any(|&g| g == -2.0 * radius), "the coincident pair is listed");
+            assert!(gaps.iter().any(|&g| g < 0.0 && g > -2.0 * radius), "pairs in overlap");
+            assert!(gaps.iter().any(|&g| g > 0.0 && g < table.max_range()), "pairs in the attraction");
+            assert!(gaps.iter().any(|&g| g > table.max_range()), "listed pairs out of range");
+            assert!(lanes[n - 1].0.norm() > 0.0 && lanes[n - 1].0 != lanes[210].0, "the daughter is pushed off");
         }
     }
 

@@ -7,6 +7,16 @@
 
 use std::fmt;
 
+/// Four `f64` lanes side by side (`wide::f64x4`): what
+/// [`PairLaw::forces`] takes and gives.
+///
+/// ```
+/// use tessera_mechanics::law::Lanes;
+/// let alpha = Lanes::new([0.5, -1.0, 2.0, 0.0]);
+/// assert_eq!((alpha * Lanes::splat(2.0)).to_array(), [1.0, -2.0, 4.0, 0.0]);
+/// ```
+pub use wide::f64x4 as Lanes;
+
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
 use tessera_core::{KindParams, ParameterError, Real};
 
@@ -59,6 +69,35 @@ pub trait PairLaw: Clone + fmt::Debug + Send + Sync + 'static {
     #[inline]
     fn force_and_max_stiffness(&self, c: &Self::Coefficients, alpha: Real, r_star: Real) -> (Real, Real) {
         (self.force(c, alpha, r_star), self.max_stiffness(c, alpha, r_star))
+    }
+
+    /// [`Self::force`] of four pairs at once, one in each of the [`Lanes`],
+    /// each lane to the bit of the scalar call: what the force pass takes
+    /// of a row's pairs side by side. A lane may hold an `alpha` beyond the
+    /// range, or a `r_star` of zero where the law does not read it; its
+    /// value is then discarded, so it may be anything, NaN included. The
+    /// default calls [`Self::force`] lane by lane; a law whose regimes
+    /// branch overrides it to evaluate each regime for every lane and
+    /// select, so that the lanes' square roots and divisions run together.
+    ///
+    /// ```
+    /// use tessera_mechanics::{PairLaw, PaperLaw, law::Lanes};
+    /// use tessera_core::KindRegistry;
+    /// let kinds = KindRegistry::paper();
+    /// let c_kind = kinds.get(kinds.id("C").unwrap());
+    /// let law = PaperLaw::default();
+    /// let c = law.mix(c_kind, c_kind, true).unwrap();
+    /// let alpha = [1e-7, -1e-7, 0.0, -1.0];
+    /// let r_star = 0.5 * c_kind.radius;
+    /// let four = law.forces(&c, Lanes::new(alpha), Lanes::splat(r_star)).to_array();
+    /// for (lane, a) in alpha.into_iter().enumerate() {
+    ///     assert_eq!(four[lane].to_bits(), law.force(&c, a, r_star).to_bits());
+    /// }
+    /// ```
+    #[inline]
+    fn forces(&self, c: &Self::Coefficients, alpha: Lanes, r_star: Lanes) -> Lanes {
+        let (alpha, r_star) = (alpha.to_array(), r_star.to_array());
+        Lanes::new(std::array::from_fn(|l| self.force(c, alpha[l], r_star[l])))
     }
 
     /// Pair potential U with `F = -dU/dalpha`, U(0) = 0 and U constant beyond the range, J.
