@@ -44,9 +44,10 @@ pub struct BenchReport {
     pub steps: u64,
     /// Wall time per stage of the step over the timed steps, s, in step order.
     pub stages: Vec<(String, Real)>,
-    /// FNV-1a of the bits of every final position and velocity, in particle
-    /// id order: two builds, thread counts or versions that give the same
-    /// digest gave the same numbers.
+    /// A digest of the bits of every final position and velocity, with each
+    /// particle's id (the wrapping sum of each particle's FNV-1a): two
+    /// builds, thread counts or versions that give the same digest gave the
+    /// same numbers.
     pub digest: u64,
 }
 
@@ -138,17 +139,23 @@ pub fn bench(options: &BenchOptions) -> Result<BenchReport, CliError> {
     })
 }
 
-/// [`BenchReport::digest`] of the simulation's state.
+/// [`BenchReport::digest`] of the simulation's state: the wrapping sum over
+/// the particles of each one's FNV-1a, so that it needs neither their order
+/// nor a copy of them (at 1e6 particles a sorted copy would raise the run's
+/// peak memory by a sixteenth).
 fn state_digest<L: PairLaw>(sim: &mut Sim<2, L>) -> u64 {
     let world = sim.world();
     let Some(mut query) = world.try_query::<(&Particle, &Position<2>, &Velocity<2>)>() else {
-        return FNV_OFFSET;
+        return 0;
     };
-    let mut state: Vec<(u64, [Real; 4])> =
-        query.iter(world).map(|(id, x, v)| (id.0.0, [x.0.x, x.0.y, v.0.x, v.0.y])).collect();
-    state.sort_unstable_by_key(|&(id, _)| id);
-    let words = state.iter().flat_map(|(id, values)| std::iter::once(*id).chain(values.iter().map(|v| v.to_bits())));
-    words.flat_map(u64::to_le_bytes).fold(FNV_OFFSET, |hash, byte| (hash ^ byte as u64).wrapping_mul(FNV_PRIME))
+    query.iter(world).fold(0, |digest, (id, x, v)| {
+        let words = [id.0.0, x.0.x.to_bits(), x.0.y.to_bits(), v.0.x.to_bits(), v.0.y.to_bits()];
+        let hash = words
+            .iter()
+            .flat_map(|w| w.to_le_bytes())
+            .fold(FNV_OFFSET, |hash, byte| (hash ^ byte as u64).wrapping_mul(FNV_PRIME));
+        digest.wrapping_add(hash)
+    })
 }
 
 /// FNV-1a's 64-bit offset basis and prime.
