@@ -12,7 +12,9 @@
 //! for them; a scene with neither gathers the pair force alone, 16 bytes a
 //! particle in 2D instead of 48 ([`PairSums`]). A scene whose pairs all share
 //! one set of coefficients reads no partner's kind or cell, and in a periodic
-//! box only the rows near a face take periodic images.
+//! box only the rows near a face take periodic images. Where such a scene
+//! gathers the force alone, a row's pairs are evaluated four at a time in
+//! SIMD lanes, to the same bits (`docs/decisions/0009-pairs-in-lanes.md`).
 
 use std::{any::Any, fmt, ops::Range};
 
@@ -526,7 +528,10 @@ fn gather<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, const CONT
 }
 
 /// The forward passes of the particles `rows`, each taking periodic images
-/// only where its row crossed a face of a periodic box ([`VerletList::crosses_face`]).
+/// only where its row crossed a face of a periodic box ([`VerletList::crosses_face`]):
+/// in lanes ([`forward_pass_in_lanes`]) where the pass gathers the force
+/// alone, takes no bound and every pair shares its coefficients, pair by
+/// pair otherwise.
 #[inline]
 fn forward_passes<
     L: PairLaw,
