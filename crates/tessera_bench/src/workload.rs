@@ -179,6 +179,14 @@ impl PairLaw for WorkloadLaw {
         self.stiffness(c, alpha_max.max(0.0), r_star).max(c.attraction)
     }
 
+    /// The Hertz stiffness at the overlap (or at contact), at least the
+    /// attraction's, for every lane: no branch.
+    #[inline]
+    fn max_stiffnesses(&self, c: &WorkloadCoefficients, alpha_max: Lanes, r_star: Lanes) -> Lanes {
+        let hertz = Lanes::splat(1.5 * c.hertz) * (r_star * alpha_max.max(Lanes::ZERO)).sqrt();
+        hertz.max(Lanes::splat(c.attraction))
+    }
+
     /// In overlap, one root `sqrt(R_eff alpha)` serves the force and the stiffness.
     #[inline]
     fn force_and_max_stiffness(&self, c: &WorkloadCoefficients, alpha: Real, r_star: Real) -> (Real, Real) {
@@ -347,8 +355,9 @@ mod tests {
     }
 
     #[test]
-    fn the_forces_in_lanes_are_the_scalar_forces_to_the_bit() {
-        // the force pass in lanes relies on it (kernel::forward_pass_in_lanes);
+    fn the_forces_and_stiffnesses_in_lanes_are_the_scalar_ones_to_the_bit() {
+        // the force pass in lanes relies on it (kernel::forward_pass_in_lanes),
+        // and the pass after a rebuild on the stiffnesses;
         // the edges of each regime, both sides, and a lane beyond the range
         // whose radius is zero, as the pass leaves it out of contact
         for workload in [Workload::HertzShort, Workload::LongAttraction] {
@@ -362,9 +371,16 @@ mod tests {
                     let alpha: [Real; 4] =
                         std::array::from_fn(|l| chunk[l % chunk.len()] * if l < 2 { 1.0 } else { 0.5 });
                     let forces = law.forces(&c, Lanes::new(alpha), Lanes::splat(r_star)).to_array();
+                    let stiffnesses = law.max_stiffnesses(&c, Lanes::new(alpha), Lanes::splat(r_star)).to_array();
                     for (l, a) in alpha.into_iter().enumerate() {
                         let scalar = law.force(&c, a, r_star);
                         assert_eq!(forces[l].to_bits(), scalar.to_bits(), "{workload:?} at alpha {a}, r_star {r_star}");
+                        let scalar = law.max_stiffness(&c, a, r_star);
+                        assert_eq!(
+                            stiffnesses[l].to_bits(),
+                            scalar.to_bits(),
+                            "{workload:?} stiffness at {a}, {r_star}"
+                        );
                     }
                 }
             }

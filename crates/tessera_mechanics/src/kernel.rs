@@ -239,6 +239,8 @@ pub(crate) trait Gather<const D: usize>: Absorb + Clone + Default + Send + Sync 
 }
 
 impl<const D: usize, S: Gather<D>, C: ContactSums> Gather<D> for Bounded<S, C> {
+    const FORCE_ONLY: bool = S::FORCE_ONLY;
+
     #[inline]
     fn add_side<const DRAG: bool, const CONTACT: bool>(
         &mut self,
@@ -530,8 +532,8 @@ fn gather<L: PairLaw, const D: usize, S: Gather<D>, const DRAG: bool, const CONT
 /// The forward passes of the particles `rows`, each taking periodic images
 /// only where its row crossed a face of a periodic box ([`VerletList::crosses_face`]):
 /// in lanes ([`forward_pass_in_lanes`]) where the pass gathers the force
-/// alone, takes no bound and every pair shares its coefficients, pair by
-/// pair otherwise.
+/// alone, takes the bound (if any) where the force is evaluated, and every
+/// pair shares its coefficients; pair by pair otherwise.
 #[inline]
 fn forward_passes<
     L: PairLaw,
@@ -549,12 +551,23 @@ fn forward_passes<
     rows: Range<usize>,
     window: &mut Window<S>,
 ) {
-    if let Some(c) = coefficients.shared().filter(|_| S::FORCE_ONLY && !(DRAG || CONTACT || B::GATHERS)) {
-        for i in rows {
-            if list.crosses_face(i) {
-                forward_pass_in_lanes::<L, D, S, true>(law, c, p, list, i, window)
-            } else {
-                forward_pass_in_lanes::<L, D, S, false>(law, c, p, list, i, window)
+    let in_lanes = S::FORCE_ONLY && !(DRAG || CONTACT) && (!B::GATHERS || bound.at_force());
+    if let Some(c) = coefficients.shared().filter(|_| in_lanes) {
+        if B::GATHERS {
+            for i in rows {
+                if list.crosses_face(i) {
+                    forward_pass_in_lanes::<L, D, S, true, true>(law, c, bound, p, list, i, window)
+                } else {
+                    forward_pass_in_lanes::<L, D, S, false, true>(law, c, bound, p, list, i, window)
+                }
+            }
+        } else {
+            for i in rows {
+                if list.crosses_face(i) {
+                    forward_pass_in_lanes::<L, D, S, true, false>(law, c, bound, p, list, i, window)
+                } else {
+                    forward_pass_in_lanes::<L, D, S, false, false>(law, c, bound, p, list, i, window)
+                }
             }
         }
     } else if bound.at_force() {
@@ -791,19 +804,22 @@ fn pair<
 /// Pairs evaluated side by side by [`forward_pass_in_lanes`].
 const LANES: usize = 4;
 
-/// [`forward_pass`] for the pass that gathers the force alone, with no
-/// bound, in a scene whose pairs share the coefficients `c`: its pairs
-/// [`LANES`] at a time ([`Lanes`]), each lane computed by the same
-/// operations as [`pair`] (so the sums are the same bits), without a branch
-/// on the range or on the law's regimes, so that the square roots and
-/// divisions of the lanes run side by side. The lanes' terms are then added
-/// one by one, in the list's order. A pair out of range adds `+0` to the
-/// row, which leaves a sum that started at `+0` as it is, and `-0` to its
-/// partner, which leaves any sum as it is.
+/// [`forward_pass`] for the pass that gathers the force alone in a scene
+/// whose pairs share the coefficients `c`, with no bound or with the
+/// bound's shares taken where the force is evaluated (`AT_FORCE`,
+/// [`PairShares::at_force`]): its pairs [`LANES`] at a time ([`Lanes`]),
+/// each lane computed by the same operations as [`pair`] (so the sums are
+/// the same bits), without a branch on the range or on the law's regimes,
+/// so that the square roots and divisions of the lanes run side by side.
+/// The lanes' terms are then added one by one, in the list's order. A pair
+/// out of range adds `+0` to the row, which leaves a sum that started at
+/// `+0` as it is, and `-0` to its partner, which leaves any sum as it is;
+/// it adds no share to the bound.
 #[inline(always)]
-fn forward_pass_in_lanes<L: PairLaw, const D: usize, S: Gather<D>, const IMAGE: bool>(
+fn forward_pass_in_lanes<L: PairLaw, const D: usize, S: Gather<D>, const IMAGE: bool, const AT_FORCE: bool>(
     law: &L,
     c: &L::Coefficients,
+    bound: &impl PairShares<L, D>,
     p: &PackedParticles<D>,
     list: &VerletList,
     i: usize,
@@ -832,27 +848,36 @@ fn forward_pass_in_lanes<L: PairLaw, const D: usize, S: Gather<D>, const IMAGE: 
         if (inside & r2.simd_eq(Lanes::ZERO)).any() {
             // coincident particles take their axis by id: the scalar pair
             for &j in &j {
-                pair::<L, D, S, false, false, IMAGE, false>(law, &Uniform(c), &NoBound, p, &row, j, &mut mine, window);
+                pair::<L, D, S, false, false, IMAGE, AT_FORCE>(law, &Uniform(c), bound, p, &row, j, &mut mine, window);
             }
             continue;
         }
         let r = r2.sqrt();
         let alpha = contact - r;
         let scale = Lanes::ONE / r;
-        // equivalent_radius, lane by lane
-        let r_star = rj.is_inf().select(ri, ri * rj / (ri + rj));
-        let r_star =
-            if radius_beyond_contact { r_star } else { alpha.simd_ge(Lanes::ZERO).select(r_star, Lanes::ZERO) };
+        // equivalent_radius, lane by lane; the bound reads it at every overlap
+        let r_star_bound = rj.is_inf().select(ri, ri * rj / (ri + rj));
+        let r_star = if radius_beyond_contact {
+            r_star_bound
+        } else {
+            alpha.simd_ge(Lanes::ZERO).select(r_star_bound, Lanes::ZERO)
+        };
         let magnitude = inside.select(law.forces(c, alpha, r_star) * scale, Lanes::ZERO);
         let push: [[Real; LANES]; D] = d.map(|d| (d * magnitude).to_array());
+        let stiffness = if AT_FORCE { law.max_stiffnesses(c, alpha, r_star_bound).to_array() } else { [0.0; LANES] };
+        let in_range = inside.to_bitmask();
         for (l, &j) in j.iter().enumerate() {
             let push = Vector::<D>::from_fn(|k, _| push[k][l]);
             *mine.force_mut() += push;
             *window.at(j).force_mut() += -push;
+            if AT_FORCE && in_range & (1 << l) != 0 {
+                add_share(&mut mine, bound.share(p, row.i, j, stiffness[l]));
+                add_share(window.at(j), bound.share(p, j, row.i, stiffness[l]));
+            }
         }
     }
     for &j in chunks.remainder() {
-        pair::<L, D, S, false, false, IMAGE, false>(law, &Uniform(c), &NoBound, p, &row, j as usize, &mut mine, window);
+        pair::<L, D, S, false, false, IMAGE, AT_FORCE>(law, &Uniform(c), bound, p, &row, j as usize, &mut mine, window);
     }
     window.at(i).absorb(&mine);
 }
@@ -1051,6 +1076,7 @@ mod tests {
     /// division), which the lanes hand to the scalar pair.
     #[test]
     fn pairs_in_lanes_are_the_bits_of_pairs_one_by_one() {
+        use crate::timestep::KindInertia;
         let (table, lattice, radius, periodic) = periodic_box();
         let law = PaperLaw::default();
         let c = table.uniform().expect("one kind");
@@ -1071,9 +1097,13 @@ mod tests {
             for_each_pair(&list, &mut lanes, |rows, window| {
                 for i in rows {
                     if list.crosses_face(i) {
-                        forward_pass_in_lanes::<PaperLaw, 2, PairForce<2>, true>(&law, c, &p, &list, i, window)
+                        forward_pass_in_lanes::<PaperLaw, 2, PairForce<2>, true, false>(
+                            &law, c, &NoBound, &p, &list, i, window,
+                        )
                     } else {
-                        forward_pass_in_lanes::<PaperLaw, 2, PairForce<2>, false>(&law, c, &p, &list, i, window)
+                        forward_pass_in_lanes::<PaperLaw, 2, PairForce<2>, false, false>(
+                            &law, c, &NoBound, &p, &list, i, window,
+                        )
                     }
                 }
             });
@@ -1093,6 +1123,38 @@ mod tests {
             });
             let bits = |f: &[PairForce<2>]| f.iter().flat_map(|f| f.0.iter().map(|v| v.to_bits())).collect::<Vec<_>>();
             assert_eq!(bits(&lanes), bits(&one_by_one), "{boundary:?}");
+            // the pass after a rebuild, which gathers each pair's share of the
+            // critical step's bound beside its force
+            let inertia = [KindInertia { mass: 1e-13, drag: 0.0, medium_drag: 2e-13 }];
+            let scene =
+                SceneExtent { max_radius: &[], inertia: &inertia, walls: &[], overlap_cap: 0.5, overlap_margin: 0.0 };
+            let terms = BoundTerms::new(Dynamics::Inertial, &scene, 0.0);
+            assert!(PairShares::<PaperLaw, 2>::at_force(&terms));
+            let mut bounded_lanes = vec![Bounded::<PairForce<2>, Contacts>::default(); n];
+            for_each_pair(&list, &mut bounded_lanes, |rows, window| {
+                for i in rows {
+                    forward_pass_in_lanes::<PaperLaw, 2, _, true, true>(&law, c, &terms, &p, &list, i, window)
+                }
+            });
+            let mut bounded_one_by_one = vec![Bounded::<PairForce<2>, Contacts>::default(); n];
+            for_each_pair(&list, &mut bounded_one_by_one, |rows, window| {
+                for i in rows {
+                    forward_pass::<PaperLaw, 2, _, false, false, true, true>(
+                        &law,
+                        &Lookup(&table),
+                        &terms,
+                        &p,
+                        &list,
+                        i,
+                        window,
+                    )
+                }
+            });
+            // Debug prints each value to the bit (the shortest form that reads back)
+            assert_eq!(format!("{bounded_lanes:?}"), format!("{bounded_one_by_one:?}"), "{boundary:?}");
+            assert_eq!(bits(&bounded_lanes.iter().map(|b| b.sums).collect::<Vec<_>>()), bits(&lanes));
+            let in_contact = bounded_lanes.iter().filter(|b| b.contacts != Contacts::default()).count();
+            assert!(in_contact > n / 2, "shares gathered: {in_contact} of {n}");
             // what the comparison covers
             let rests: std::collections::BTreeSet<usize> = (0..n).map(|i| list.forward(i).len() % LANES).collect();
             assert_eq!(rests.len(), LANES, "rows of every length modulo the lanes: {rests:?}");

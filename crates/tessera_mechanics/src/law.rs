@@ -100,6 +100,33 @@ pub trait PairLaw: Clone + fmt::Debug + Send + Sync + 'static {
         Lanes::new(std::array::from_fn(|l| self.force(c, alpha[l], r_star[l])))
     }
 
+    /// [`Self::max_stiffness`] of four pairs at once, one in each of the
+    /// [`Lanes`], each lane to the bit of the scalar call: what the force
+    /// pass after a rebuild takes of a row's pairs side by side for the
+    /// re-check of the critical step. As in [`Self::forces`], a lane beyond
+    /// the range is discarded. The default calls [`Self::max_stiffness`]
+    /// lane by lane.
+    ///
+    /// ```
+    /// use tessera_mechanics::{PairLaw, PaperLaw, law::Lanes};
+    /// use tessera_core::KindRegistry;
+    /// let kinds = KindRegistry::paper();
+    /// let c_kind = kinds.get(kinds.id("C").unwrap());
+    /// let law = PaperLaw::default();
+    /// let c = law.mix(c_kind, c_kind, true).unwrap();
+    /// let alpha = [1e-7, -1e-7, 0.0, 0.1 * c_kind.radius];
+    /// let r_star = 0.5 * c_kind.radius;
+    /// let four = law.max_stiffnesses(&c, Lanes::new(alpha), Lanes::splat(r_star)).to_array();
+    /// for (lane, a) in alpha.into_iter().enumerate() {
+    ///     assert_eq!(four[lane].to_bits(), law.max_stiffness(&c, a, r_star).to_bits());
+    /// }
+    /// ```
+    #[inline]
+    fn max_stiffnesses(&self, c: &Self::Coefficients, alpha: Lanes, r_star: Lanes) -> Lanes {
+        let (alpha, r_star) = (alpha.to_array(), r_star.to_array());
+        Lanes::new(std::array::from_fn(|l| self.max_stiffness(c, alpha[l], r_star[l])))
+    }
+
     /// Pair potential U with `F = -dU/dalpha`, U(0) = 0 and U constant beyond the range, J.
     fn potential(&self, c: &Self::Coefficients, alpha: Real, r_star: Real) -> Real;
 }

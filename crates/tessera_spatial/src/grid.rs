@@ -2,6 +2,8 @@
 //! particles in open space, over the box itself (with wrap-around adjacency)
 //! in a periodic one.
 
+use std::ops::Range;
+
 use rayon::prelude::*;
 use tessera_core::{Boundary, Real, Vector};
 
@@ -34,6 +36,8 @@ pub struct CellGrid<const D: usize> {
     /// The linear offsets of the 3^D cells of a block around a cell inside
     /// the grid on every axis, in the order of the general walk.
     interior_block: Vec<isize>,
+    /// Whether the particles are in cell order (see [`Self::is_ordered`]).
+    ordered: bool,
 }
 
 impl<const D: usize> CellGrid<D> {
@@ -94,6 +98,7 @@ impl<const D: usize> CellGrid<D> {
             members: Vec::new(),
             cell_of_particle: Vec::new(),
             interior_block: interior_block(&dims),
+            ordered: false,
         };
         let n_cells = dims.iter().product::<usize>();
         let cells: Vec<u32> = positions.par_iter().map(|x| grid.linear(grid.cell_of(x)) as u32).collect();
@@ -110,10 +115,49 @@ impl<const D: usize> CellGrid<D> {
             members[fill[c as usize] as usize] = i as u32;
             fill[c as usize] += 1;
         }
+        grid.ordered = cells.par_windows(2).all(|pair| pair[0] <= pair[1]);
         grid.cell_start = start;
         grid.members = members;
         grid.cell_of_particle = cells;
         grid
+    }
+
+    /// Whether the particles lie in cell order: each cell's members are
+    /// consecutive particles and the cells follow each other in their linear
+    /// order (particle `k` is the `k`-th member), as after
+    /// [`Self::reorder_spatially`] or on buffers sorted by it before. The
+    /// members of consecutive cells are then one range of particles
+    /// ([`Self::members_of_cells`]).
+    #[inline]
+    pub(crate) fn is_ordered(&self) -> bool {
+        self.ordered
+    }
+
+    /// On an ordered grid ([`Self::is_ordered`]), calls `visit` with the
+    /// particles of the block of cells around the cell `c` as runs of three
+    /// consecutive cells along the last axis, in the order of the walk
+    /// ([`Self::adjacent_cells`]), and returns true, where `c` lies inside
+    /// the grid on every axis (the block then has no shift); returns false
+    /// and visits nothing elsewhere.
+    #[inline]
+    pub(crate) fn interior_runs(&self, c: [usize; D], mut visit: impl FnMut(Range<usize>)) -> bool {
+        if !(self.ordered && (0..D).all(|d| c[d] >= 1 && c[d] + 1 < self.dims[d])) {
+            return false;
+        }
+        let centre = self.linear(c) as isize;
+        for offsets in self.interior_block.chunks_exact(3) {
+            let first = (centre + offsets[0]) as usize;
+            visit(self.members_of_cells(first..first + 3));
+        }
+        true
+    }
+
+    /// The particles of the consecutive cells `cells` (linear indices) of an
+    /// ordered grid ([`Self::is_ordered`]), as one range.
+    #[inline]
+    pub(crate) fn members_of_cells(&self, cells: Range<usize>) -> Range<usize> {
+        debug_assert!(self.ordered);
+        self.cell_start[cells.start] as usize..self.cell_start[cells.end] as usize
     }
 
     /// Grid coordinates of the cell holding `x` (clamped to the grid; in a
@@ -341,6 +385,7 @@ impl<const D: usize> CellGrid<D> {
         // the permuted particle k is the particle members[k] was, in the same cell
         let permuted_cells = self.members.par_iter().map(|&old| cell_of[old as usize]).collect();
         self.cell_of_particle = permuted_cells;
+        self.ordered = true;
         std::mem::replace(&mut self.members, (0..key.len() as u32).into_par_iter().collect())
     }
 }

@@ -12,6 +12,7 @@
 //! one array, so a rebuild holds the new list once (plus the old one until
 //! it is replaced), not twice.
 
+use std::ops::Range;
 use std::sync::OnceLock;
 
 use rayon::prelude::*;
@@ -83,8 +84,25 @@ impl VerletList {
     where
         F: Fn(usize, usize) -> Option<Real> + Sync,
     {
+        Self::build_on_grid(grid, positions, skin, range, grid.is_ordered())
+    }
+
+    /// [`Self::build_with_grid`], searching runs of consecutive cells where
+    /// `in_runs` (which needs an ordered grid, [`CellGrid::is_ordered`]) and
+    /// cell by cell otherwise. Both give the same rows, in the same order.
+    fn build_on_grid<const D: usize, F>(
+        grid: &CellGrid<D>,
+        positions: &[Vector<D>],
+        skin: Real,
+        range: F,
+        in_runs: bool,
+    ) -> Self
+    where
+        F: Fn(usize, usize) -> Option<Real> + Sync,
+    {
         let n = positions.len();
         let search = Search { grid, positions, skin, by_cell: grid.images_by_cell(positions) };
+        let in_runs = in_runs && search.by_cell;
         let chunks: Vec<BlockRows> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|chunk| {
@@ -97,25 +115,33 @@ impl VerletList {
                 let mut cells = AdjacentCells::default();
                 for i in start..end {
                     let reach = forward_reach(n, i);
-                    let forward = |j: usize| (1..=reach).contains(&cyclic_gap(n, i, j));
-                    // from a cell's first and last members (ascending): all in
-                    // i's forward window, none (skip the cell), or some
-                    let may_hold = |first: usize, last: usize| {
-                        if (first > i && last <= i + reach) || (i + reach >= n && last <= i + reach - n) {
-                            Members::All
-                        } else if (last > i && first <= i + reach) || (i + reach >= n && first <= i + reach - n) {
-                            Members::Some
-                        } else {
-                            Members::None
-                        }
+                    let row_start = found.len();
+                    let crossed = if in_runs {
+                        search.forward_in_runs(&range, i, reach, cells.runs_around(grid, i), &mut found)
+                    } else {
+                        let mut crossed = false;
+                        let forward = |j: usize| (1..=reach).contains(&cyclic_gap(n, i, j));
+                        // from a cell's first and last members (ascending): all in
+                        // i's forward window, none (skip the cell), or some
+                        let may_hold = |first: usize, last: usize| {
+                            if (first > i && last <= i + reach) || (i + reach >= n && last <= i + reach - n) {
+                                Members::All
+                            } else if (last > i && first <= i + reach) || (i + reach >= n && first <= i + reach - n) {
+                                Members::Some
+                            } else {
+                                Members::None
+                            }
+                        };
+                        let add = |j: u32, imaged: bool| {
+                            crossed |= imaged;
+                            found.push(j)
+                        };
+                        search.neighbours(&range, i, cells.around(grid, i), may_hold, forward, add);
+                        crossed
                     };
-                    let adjacent = cells.around(grid, i);
-                    let mut crossed = false;
-                    search.neighbours(&range, i, adjacent, may_hold, forward, |j, imaged| {
+                    for &j in &found[row_start..] {
                         span = span.max(cyclic_gap(n, i, j as usize) + 1);
-                        crossed |= imaged;
-                        found.push(j)
-                    });
+                    }
                     ends.push(found.len() as u32);
                     crosses.push(crossed);
                 }
@@ -321,11 +347,15 @@ fn cyclic_gap(n: usize, i: usize, j: usize) -> usize {
 
 /// The cells adjacent to the last cell asked about, with their image shifts
 /// ([`CellGrid::adjacent_cells_shifted`]), kept while consecutive particles
-/// (sorted by cell) ask about the same one.
+/// (sorted by cell) ask about the same one; or, on an ordered grid, the
+/// particles they hold as runs.
 #[derive(Default)]
 struct AdjacentCells<const D: usize> {
     cell: Option<usize>,
     adjacent: Vec<(usize, Vector<D>)>,
+    /// The adjacent cells in the same order, each run of consecutive cells
+    /// with one shift merged into the range of particles they hold.
+    runs: Vec<(Range<usize>, Vector<D>)>,
 }
 
 impl<const D: usize> AdjacentCells<D> {
@@ -337,6 +367,39 @@ impl<const D: usize> AdjacentCells<D> {
             self.cell = Some(linear);
         }
         &self.adjacent
+    }
+
+    /// The runs of particles in the cells adjacent to particle `i`'s cell,
+    /// on an ordered grid ([`CellGrid::is_ordered`]): the particles of
+    /// [`Self::around`], in its order. (One search asks for runs only or
+    /// for cells only.)
+    fn runs_around(&mut self, grid: &CellGrid<D>, i: usize) -> &[(Range<usize>, Vector<D>)] {
+        let linear = grid.cell_of_particle(i);
+        if self.cell == Some(linear) {
+            return &self.runs;
+        }
+        self.cell = Some(linear);
+        self.runs.clear();
+        let c = grid.coordinates(linear);
+        if grid.interior_runs(c, |run| self.runs.push((run, Vector::<D>::zeros()))) {
+            return &self.runs;
+        }
+        grid.adjacent_cells_shifted(c, &mut self.adjacent);
+        let mut open: Option<(Range<usize>, Vector<D>)> = None;
+        for &(cell, shift) in &self.adjacent {
+            match &mut open {
+                Some((cells, run_shift)) if cells.end == cell && *run_shift == shift => cells.end += 1,
+                _ => {
+                    if let Some((cells, run_shift)) = open.replace((cell..cell + 1, shift)) {
+                        self.runs.push((grid.members_of_cells(cells), run_shift));
+                    }
+                }
+            }
+        }
+        if let Some((cells, run_shift)) = open {
+            self.runs.push((grid.members_of_cells(cells), run_shift));
+        }
+        &self.runs
     }
 }
 
@@ -394,6 +457,70 @@ impl<const D: usize> Search<'_, D> {
                 Members::None => {}
                 Members::Some => self.cell_members(range, i, &xi, members, shift, &keep, &mut found),
                 Members::All => self.cell_members(range, i, &xi, members, shift, &|_| true, &mut found),
+            }
+        }
+    }
+
+    /// [`Self::neighbours`] on an ordered grid for a list build: pushes onto
+    /// `found` every forward partner `j` of `i` (cyclic gap `1..=reach`) in
+    /// the `runs` of particles around `i`'s cell ([`AdjacentCells::runs_around`])
+    /// within `range(i, j) + skin`, in the same order, and tells whether any
+    /// of them is an image across a face. A run's forward partners are at
+    /// most two ranges, found from its ends: no member is tested for being
+    /// forward.
+    #[inline]
+    fn forward_in_runs<F>(
+        &self,
+        range: &F,
+        i: usize,
+        reach: usize,
+        runs: &[(Range<usize>, Vector<D>)],
+        found: &mut Vec<u32>,
+    ) -> bool
+    where
+        F: Fn(usize, usize) -> Option<Real>,
+    {
+        let n = self.positions.len();
+        let xi = self.positions[i];
+        // the forward window is i + 1 .. window_end, cyclically
+        let window_end = i + reach + 1;
+        let mut crossed = false;
+        for (run, shift) in runs {
+            let before = found.len();
+            if window_end > n {
+                // the part wrapped round to the start, below i: first, as members ascend
+                let wrapped = run.start..run.end.min(window_end - n);
+                self.scan_range(range, i, &xi, wrapped, shift, found);
+            }
+            let ahead = run.start.max(i + 1)..run.end.min(window_end);
+            self.scan_range(range, i, &xi, ahead, shift, found);
+            crossed |= found.len() > before && *shift != Vector::<D>::zeros();
+        }
+        crossed
+    }
+
+    /// The particles `candidates` of [`Self::forward_in_runs`], by the
+    /// operations of [`Self::scan`], so that the two give the same list.
+    #[inline(always)]
+    fn scan_range<F>(
+        &self,
+        range: &F,
+        i: usize,
+        xi: &Vector<D>,
+        candidates: Range<usize>,
+        shift: &Vector<D>,
+        found: &mut Vec<u32>,
+    ) where
+        F: Fn(usize, usize) -> Option<Real>,
+    {
+        for j in candidates {
+            let Some(r) = range(i, j) else {
+                continue;
+            };
+            let d = (self.positions[j] - xi) + shift;
+            let reach = r + self.skin;
+            if d.norm_squared() < reach * reach {
+                found.push(j as u32);
             }
         }
     }
@@ -522,6 +649,43 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// On buffers in cell order, the search by runs of cells gives the rows
+    /// of the search cell by cell, in the same order, with the same marks.
+    fn runs_give_the_rows_of_cells<const D: usize>() {
+        let periodic = Boundary::Periodic { origin: Vector::<D>::zeros(), lengths: Vector::<D>::repeat(6.0) };
+        for boundary in [Boundary::Open, periodic] {
+            for (seed, skin) in [(4, 0.0), (5, 0.05), (6, 0.25)] {
+                let (x, r) = random_cloud::<D>(900, 6.0, seed);
+                let mut grid = CellGrid::build_in(&x, 0.6 + 0.4 + skin, &boundary);
+                let ids: Vec<u64> = (0..x.len() as u64).rev().collect();
+                let order = grid.reorder_spatially(&ids);
+                let x: Vec<Vector<D>> = order.iter().map(|&o| x[o as usize]).collect();
+                let r: Vec<Real> = order.iter().map(|&o| r[o as usize]).collect();
+                assert!(grid.is_ordered() && CellGrid::build_in(&x, 0.6 + 0.4 + skin, &boundary).is_ordered());
+                let range =
+                    |i: usize, j: usize| (i.is_multiple_of(3) || j.is_multiple_of(2)).then(|| r[i] + r[j] + 0.4);
+                let by_runs = VerletList::build_on_grid(&grid, &x, skin, range, true);
+                let by_cells = VerletList::build_on_grid(&grid, &x, skin, range, false);
+                assert!(by_cells.pairs() > x.len(), "a cloud dense enough to test");
+                for i in 0..x.len() {
+                    assert_eq!(by_runs.forward(i), by_cells.forward(i), "particle {i}, skin {skin}, {boundary:?}");
+                    assert_eq!(by_runs.crosses_face(i), by_cells.crosses_face(i), "particle {i}");
+                }
+                assert_eq!(by_runs.forward_span(), by_cells.forward_span());
+            }
+        }
+    }
+
+    #[test]
+    fn runs_give_the_rows_of_cells_2d() {
+        runs_give_the_rows_of_cells::<2>();
+    }
+
+    #[test]
+    fn runs_give_the_rows_of_cells_3d() {
+        runs_give_the_rows_of_cells::<3>();
     }
 
     #[test]
