@@ -17,6 +17,7 @@ use std::sync::OnceLock;
 
 use rayon::prelude::*;
 use tessera_core::{Boundary, Real, Vector};
+use wide::f64x4 as Lanes;
 
 use crate::{CHUNK, CellGrid};
 
@@ -331,6 +332,9 @@ struct BlockRows {
     span: usize,
 }
 
+/// Candidates [`Search::scan_range`] tests side by side.
+const LANES: usize = 4;
+
 /// How far round the index cycle particle `i` of `n` owns its pairs: gaps
 /// `1..=reach` are forward. With n even, the pair half way round belongs to
 /// the particle in the first half.
@@ -500,7 +504,10 @@ impl<const D: usize> Search<'_, D> {
     }
 
     /// The particles `candidates` of [`Self::forward_in_runs`], by the
-    /// operations of [`Self::scan`], so that the two give the same list.
+    /// operations of [`Self::scan`], so that the two give the same list:
+    /// [`LANES`] candidates at a time, their squared distances side by side
+    /// (a pair that never interacts has a reach of NaN, which no distance is
+    /// within), the last few one by one.
     #[inline(always)]
     fn scan_range<F>(
         &self,
@@ -513,7 +520,21 @@ impl<const D: usize> Search<'_, D> {
     ) where
         F: Fn(usize, usize) -> Option<Real>,
     {
-        for j in candidates {
+        let lanes_end = candidates.start + (candidates.len() / LANES) * LANES;
+        for first in (candidates.start..lanes_end).step_by(LANES) {
+            let reach = Lanes::new(std::array::from_fn(|l| range(i, first + l).map_or(Real::NAN, |r| r + self.skin)));
+            let r2 = (0..D).fold(Lanes::ZERO, |r2, k| {
+                let x = Lanes::new(std::array::from_fn(|l| self.positions[first + l][k]));
+                let d = (x - Lanes::splat(xi[k])) + Lanes::splat(shift[k]);
+                r2 + d * d
+            });
+            let mut within = r2.simd_lt(reach * reach).to_bitmask();
+            while within != 0 {
+                found.push((first + within.trailing_zeros() as usize) as u32);
+                within &= within - 1;
+            }
+        }
+        for j in lanes_end..candidates.end {
             let Some(r) = range(i, j) else {
                 continue;
             };
