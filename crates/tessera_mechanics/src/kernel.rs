@@ -554,37 +554,62 @@ fn forward_passes<
     let in_lanes = S::FORCE_ONLY && !(DRAG || CONTACT) && (!B::GATHERS || bound.at_force());
     if let Some(c) = coefficients.shared().filter(|_| in_lanes) {
         if B::GATHERS {
-            for i in rows {
-                if list.crosses_face(i) {
-                    forward_pass_in_lanes::<L, D, S, true, true>(law, c, bound, p, list, i, window)
-                } else {
-                    forward_pass_in_lanes::<L, D, S, false, true>(law, c, bound, p, list, i, window)
-                }
-            }
+            rows_in_lanes::<L, D, S, true>(law, c, bound, p, list, rows, window)
         } else {
-            for i in rows {
-                if list.crosses_face(i) {
-                    forward_pass_in_lanes::<L, D, S, true, false>(law, c, bound, p, list, i, window)
-                } else {
-                    forward_pass_in_lanes::<L, D, S, false, false>(law, c, bound, p, list, i, window)
-                }
-            }
+            rows_in_lanes::<L, D, S, false>(law, c, bound, p, list, rows, window)
         }
     } else if bound.at_force() {
-        for i in rows {
-            if list.crosses_face(i) {
-                forward_pass::<L, D, S, DRAG, CONTACT, true, true>(law, coefficients, bound, p, list, i, window)
-            } else {
-                forward_pass::<L, D, S, DRAG, CONTACT, false, true>(law, coefficients, bound, p, list, i, window)
-            }
-        }
+        rows_pair_by_pair::<L, D, S, DRAG, CONTACT, true>(law, coefficients, bound, p, list, rows, window)
     } else {
-        for i in rows {
-            if list.crosses_face(i) {
-                forward_pass::<L, D, S, DRAG, CONTACT, true, false>(law, coefficients, bound, p, list, i, window)
-            } else {
-                forward_pass::<L, D, S, DRAG, CONTACT, false, false>(law, coefficients, bound, p, list, i, window)
-            }
+        rows_pair_by_pair::<L, D, S, DRAG, CONTACT, false>(law, coefficients, bound, p, list, rows, window)
+    }
+}
+
+/// [`forward_pass_in_lanes`] for each of the particles `rows`, with images
+/// where its row crossed a face.
+#[inline(always)]
+fn rows_in_lanes<L: PairLaw, const D: usize, S: Gather<D>, const AT_FORCE: bool>(
+    law: &L,
+    c: &L::Coefficients,
+    bound: &impl PairShares<L, D>,
+    p: &PackedParticles<D>,
+    list: &VerletList,
+    rows: Range<usize>,
+    window: &mut Window<S>,
+) {
+    for i in rows {
+        if list.crosses_face(i) {
+            forward_pass_in_lanes::<L, D, S, true, AT_FORCE>(law, c, bound, p, list, i, window)
+        } else {
+            forward_pass_in_lanes::<L, D, S, false, AT_FORCE>(law, c, bound, p, list, i, window)
+        }
+    }
+}
+
+/// [`forward_pass`] for each of the particles `rows`, with images where its
+/// row crossed a face.
+#[inline(always)]
+fn rows_pair_by_pair<
+    L: PairLaw,
+    const D: usize,
+    S: Gather<D>,
+    const DRAG: bool,
+    const CONTACT: bool,
+    const AT_FORCE: bool,
+>(
+    law: &L,
+    coefficients: &impl PairCoefficients<L::Coefficients>,
+    bound: &impl PairShares<L, D>,
+    p: &PackedParticles<D>,
+    list: &VerletList,
+    rows: Range<usize>,
+    window: &mut Window<S>,
+) {
+    for i in rows {
+        if list.crosses_face(i) {
+            forward_pass::<L, D, S, DRAG, CONTACT, true, AT_FORCE>(law, coefficients, bound, p, list, i, window)
+        } else {
+            forward_pass::<L, D, S, DRAG, CONTACT, false, AT_FORCE>(law, coefficients, bound, p, list, i, window)
         }
     }
 }

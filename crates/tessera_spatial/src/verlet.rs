@@ -355,8 +355,11 @@ fn cyclic_gap(n: usize, i: usize, j: usize) -> usize {
 /// particles they hold as runs.
 #[derive(Default)]
 struct AdjacentCells<const D: usize> {
+    /// The cell `adjacent` is of.
     cell: Option<usize>,
     adjacent: Vec<(usize, Vector<D>)>,
+    /// The cell `runs` is of.
+    runs_cell: Option<usize>,
     /// The adjacent cells in the same order, each run of consecutive cells
     /// with one shift merged into the range of particles they hold.
     runs: Vec<(Range<usize>, Vector<D>)>,
@@ -375,20 +378,18 @@ impl<const D: usize> AdjacentCells<D> {
 
     /// The runs of particles in the cells adjacent to particle `i`'s cell,
     /// on an ordered grid ([`CellGrid::is_ordered`]): the particles of
-    /// [`Self::around`], in its order. (One search asks for runs only or
-    /// for cells only.)
+    /// [`Self::around`], in its order.
     fn runs_around(&mut self, grid: &CellGrid<D>, i: usize) -> &[(Range<usize>, Vector<D>)] {
         let linear = grid.cell_of_particle(i);
-        if self.cell == Some(linear) {
+        if self.runs_cell == Some(linear) {
             return &self.runs;
         }
-        self.cell = Some(linear);
+        self.runs_cell = Some(linear);
         self.runs.clear();
-        let c = grid.coordinates(linear);
-        if grid.interior_runs(c, |run| self.runs.push((run, Vector::<D>::zeros()))) {
+        if grid.interior_runs(grid.coordinates(linear), |run| self.runs.push((run, Vector::<D>::zeros()))) {
             return &self.runs;
         }
-        grid.adjacent_cells_shifted(c, &mut self.adjacent);
+        self.around(grid, i);
         let mut open: Option<(Range<usize>, Vector<D>)> = None;
         for &(cell, shift) in &self.adjacent {
             match &mut open {
