@@ -19,4 +19,4 @@ mod guard;
 mod step;
 
 pub use guard::{Guard, GuardViolation};
-pub use step::{GatheredForces, Integrator, KindMotion, StepInputs, StepState, advance};
+pub use step::{GatheredForces, Integrator, KindMotion, StepInputs, StepState, advance, step_forces};

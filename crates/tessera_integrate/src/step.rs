@@ -50,7 +50,9 @@ pub trait GatheredForces<const D: usize>: Sync {
 
 /// The packed state one step advances. The step reads the state at its start
 /// and writes the new state beside it, so that a step that fails leaves the
-/// state at its start untouched (the caller swaps the two on success).
+/// state at its start untouched (the caller swaps the two on success). The
+/// step's total and drag forces are not stored: [`step_forces`] gives them,
+/// from the same inputs and the two states, to a reader that asks.
 #[derive(Debug)]
 pub struct StepState<'a, const D: usize> {
     /// Positions at the start of the step, m.
@@ -62,10 +64,6 @@ pub struct StepState<'a, const D: usize> {
     pub next_position: &'a mut [Vector<D>],
     /// Output: integrator velocity at the end of the step, m/s.
     pub next_velocity: &'a mut [Vector<D>],
-    /// Output: total force on each particle at the start of the step, N.
-    pub total_force: &'a mut [Vector<D>],
-    /// Output: the drag force (relative and medium) included in `total_force`, N.
-    pub drag_force: &'a mut [Vector<D>],
 }
 
 /// What a step reads besides the forces and the state it advances.
@@ -107,12 +105,11 @@ pub struct StepInputs<'a, const D: usize> {
 ///     kind: &[0], radius: &[1.0], external: &[], guard: &Guard::default(),
 /// };
 /// let (x, v) = ([Vector::<2>::zeros()], [Vector::<2>::zeros()]);
-/// let mut out = [[Vector::<2>::zeros()]; 4];
-/// let [nx, nv, f, fd] = &mut out;
-/// let state = StepState { position: &x, velocity: &v, next_position: nx, next_velocity: nv, total_force: f, drag_force: fd };
+/// let (mut nx, mut nv) = ([Vector::<2>::zeros()], [Vector::<2>::zeros()]);
+/// let state = StepState { position: &x, velocity: &v, next_position: &mut nx, next_velocity: &mut nv };
 /// advance(&inputs, &Push, state).unwrap();
 /// // v = a dt = 0.1, x = v dt = 0.01
-/// assert!((out[0][0].x - 0.01).abs() < 1e-15 && (out[1][0].x - 0.1).abs() < 1e-15);
+/// assert!((nx[0].x - 0.01).abs() < 1e-15 && (nv[0].x - 0.1).abs() < 1e-15);
 /// ```
 pub fn advance<const D: usize, G: GatheredForces<D>>(
     inputs: &StepInputs<D>,
@@ -130,8 +127,7 @@ pub fn advance<const D: usize, G: GatheredForces<D>>(
 
 /// How a scheme turns the forces on a mobile particle into its new velocity.
 trait Scheme {
-    /// The new velocity and the drag force (relative and medium) that the
-    /// total force includes, from the pair force `pair`, the neighbours' mean
+    /// The new velocity from the pair force `pair`, the neighbours' mean
     /// velocity `mean` and the velocity `v` at the start of the step.
     fn kick<const D: usize>(
         pair: Vector<D>,
@@ -139,7 +135,7 @@ trait Scheme {
         m: &KindMotion,
         v: Vector<D>,
         dt: Real,
-    ) -> (Vector<D>, Vector<D>);
+    ) -> Vector<D>;
 }
 
 /// The drag of eqs 8 and 11 on a particle moving at `v`: relative (towards
@@ -168,9 +164,9 @@ impl Scheme for FullKick {
         m: &KindMotion,
         v: Vector<D>,
         dt: Real,
-    ) -> (Vector<D>, Vector<D>) {
+    ) -> Vector<D> {
         let drag = drag_at(mean, m, &v);
-        (v + (pair + drag) * m.inverse_mass * dt, drag)
+        v + (pair + drag) * m.inverse_mass * dt
     }
 }
 
@@ -186,11 +182,11 @@ impl<const FIRST: bool> Scheme for HalfKicks<FIRST> {
         m: &KindMotion,
         v: Vector<D>,
         dt: Real,
-    ) -> (Vector<D>, Vector<D>) {
+    ) -> Vector<D> {
         let drag = drag_at(mean, m, &v);
         let half = (pair + drag) * m.inverse_mass * (0.5 * dt);
         let synchronised = if FIRST { v } else { v + half };
-        (synchronised + half, drag)
+        synchronised + half
     }
 }
 
@@ -205,25 +201,22 @@ impl Scheme for Overdamped {
         m: &KindMotion,
         _: Vector<D>,
         _: Real,
-    ) -> (Vector<D>, Vector<D>) {
-        let v = match mean {
+    ) -> Vector<D> {
+        match mean {
             Some(mean) => (pair + mean * m.drag) / (m.drag + m.medium_drag),
             None => pair / m.medium_drag,
-        };
-        (v, drag_at(mean, m, &v))
+        }
     }
 }
 
 impl<const D: usize> StepInputs<'_, D> {
     fn run<S: Scheme, G: GatheredForces<D>>(&self, forces: &G, state: StepState<D>) -> Result<(), GuardViolation> {
-        let StepState { position, velocity, next_position, next_velocity, total_force, drag_force } = state;
+        let StepState { position, velocity, next_position, next_velocity } = state;
         let violations: Vec<Option<GuardViolation>> = next_position
             .par_chunks_mut(PARALLEL_CHUNK)
             .zip(next_velocity.par_chunks_mut(PARALLEL_CHUNK))
-            .zip(total_force.par_chunks_mut(PARALLEL_CHUNK))
-            .zip(drag_force.par_chunks_mut(PARALLEL_CHUNK))
             .enumerate()
-            .map(|(chunk, (((nx, nv), f), fd))| {
+            .map(|(chunk, (nx, nv))| {
                 let start = chunk * PARALLEL_CHUNK;
                 let chunk = start..start + nx.len();
                 let (x, v) = (&position[chunk.clone()], &velocity[chunk.clone()]);
@@ -232,26 +225,22 @@ impl<const D: usize> StepInputs<'_, D> {
                 for k in 0..x.len() {
                     let i = start + k;
                     let m = &self.motion[kind[k] as usize];
-                    let pair = forces.pair_force(i) + self.external.get(i).copied().unwrap_or_else(Vector::zeros);
-                    let mean = forces.neighbour_mean_velocity(i);
+                    let pair = self.applied(forces, i);
                     if !m.mobile {
-                        fd[k] = relative_drag(mean, m, &v[k]);
-                        f[k] = pair + fd[k];
                         nx[k] = x[k];
                         nv[k] = Vector::zeros();
                         continue;
                     }
-                    let (vk, drag) = S::kick(pair, mean, m, v[k], self.dt);
-                    fd[k] = drag;
-                    f[k] = pair + drag;
+                    let vk = S::kick(pair, forces.neighbour_mean_velocity(i), m, v[k], self.dt);
                     nv[k] = vk;
                     nx[k] = x[k] + vk * self.dt;
                     // one comparison in the common case: a non-finite force or
                     // velocity makes the step non-finite, which fails it too
+                    // (a drag that is not finite comes of a velocity that is not)
                     let limit = self.guard.max_step_fraction * radius[k];
                     let step2 = (nx[k] - x[k]).norm_squared();
                     if !(step2 <= limit * limit) && first.is_none() {
-                        first = Some(violation(i, step2, &[nx[k], nv[k], f[k]], limit));
+                        first = Some(violation(i, step2, &[nx[k], nv[k], pair], limit));
                     }
                 }
                 first
@@ -262,6 +251,61 @@ impl<const D: usize> StepInputs<'_, D> {
             None => Ok(()),
         }
     }
+}
+
+impl<const D: usize> StepInputs<'_, D> {
+    /// The pair and wall forces on `i` and its external force, N.
+    #[inline]
+    fn applied<G: GatheredForces<D>>(&self, forces: &G, i: usize) -> Vector<D> {
+        forces.pair_force(i) + self.external.get(i).copied().unwrap_or_else(Vector::zeros)
+    }
+}
+
+/// The forces of one step on particle `i`, as [`advance`] applied them:
+/// the total force (pair, wall, external and drag) and the drag part of it
+/// (relative and medium; the relative drag alone on a particle that does
+/// not move), N. `start` and `end` are the particle's integrator velocity at
+/// the start and at the end of the step (the drag acts at the end in the
+/// overdamped scheme, at the start in the others), and `inputs` and
+/// `forces` are those the step read. The step stores neither force, so a
+/// scene that reads none pays for none.
+///
+/// ```
+/// use tessera_core::Vector;
+/// use tessera_integrate::{GatheredForces, Guard, Integrator, KindMotion, StepInputs, step_forces};
+/// struct Push;
+/// impl GatheredForces<2> for Push {
+///     fn pair_force(&self, _: usize) -> Vector<2> { Vector::<2>::new(1.0, 0.0) }
+///     fn neighbour_mean_velocity(&self, _: usize) -> Option<Vector<2>> { None }
+/// }
+/// let motion = [KindMotion { inverse_mass: 1.0, drag: 0.0, medium_drag: 0.5, mobile: true }];
+/// let inputs = StepInputs {
+///     integrator: Integrator::PaperVerlet, dt: 0.1, first_step: false, motion: &motion,
+///     kind: &[0], radius: &[1.0], external: &[], guard: &Guard::default(),
+/// };
+/// let (start, end) = (Vector::<2>::new(2.0, 0.0), Vector::<2>::new(2.0, 0.0));
+/// let (total, drag) = step_forces(&inputs, &Push, 0, start, end);
+/// // medium drag -gamma v = -1 at the start velocity
+/// assert_eq!((total.x, drag.x), (0.0, -1.0));
+/// ```
+pub fn step_forces<const D: usize, G: GatheredForces<D>>(
+    inputs: &StepInputs<D>,
+    forces: &G,
+    i: usize,
+    start: Vector<D>,
+    end: Vector<D>,
+) -> (Vector<D>, Vector<D>) {
+    let m = &inputs.motion[inputs.kind[i] as usize];
+    let pair = inputs.applied(forces, i);
+    let mean = forces.neighbour_mean_velocity(i);
+    let drag = if !m.mobile {
+        relative_drag(mean, m, &start)
+    } else if inputs.integrator.is_overdamped() {
+        drag_at(mean, m, &end)
+    } else {
+        drag_at(mean, m, &start)
+    };
+    (pair + drag, drag)
 }
 
 /// What broke the guard for particle `i`, whose step (squared) `step2`
@@ -293,16 +337,8 @@ mod tests {
     fn one_step(integrator: Integrator, first: bool, force: Real) -> (Real, Real) {
         let motion = [KindMotion { inverse_mass: 0.5, drag: 0.0, medium_drag: 1.0, mobile: true }];
         let (x, v) = (vec![Vector::<2>::new(1.0, 0.0)], vec![Vector::<2>::new(2.0, 0.0)]);
-        let (mut nx, mut nv, mut f, mut fd) =
-            (vec![Vector::zeros()], vec![Vector::zeros()], vec![Vector::zeros()], vec![Vector::zeros()]);
-        let state = StepState {
-            position: &x,
-            velocity: &v,
-            next_position: &mut nx,
-            next_velocity: &mut nv,
-            total_force: &mut f,
-            drag_force: &mut fd,
-        };
+        let (mut nx, mut nv) = (vec![Vector::zeros()], vec![Vector::zeros()]);
+        let state = StepState { position: &x, velocity: &v, next_position: &mut nx, next_velocity: &mut nv };
         let inputs = StepInputs {
             integrator,
             dt: 0.1,
@@ -334,16 +370,8 @@ mod tests {
         let motion = [KindMotion { inverse_mass: 1.0, drag: 0.0, medium_drag: 0.0, mobile: true }];
         let run = |force: Real| {
             let (x, v) = (vec![Vector::<2>::zeros(); 3], vec![Vector::zeros(); 3]);
-            let mut out = vec![vec![Vector::zeros(); 3]; 4];
-            let [nx, nv, f, fd] = &mut out[..] else { unreachable!() };
-            let state = StepState {
-                position: &x,
-                velocity: &v,
-                next_position: nx,
-                next_velocity: nv,
-                total_force: f,
-                drag_force: fd,
-            };
+            let (mut nx, mut nv) = (vec![Vector::zeros(); 3], vec![Vector::zeros(); 3]);
+            let state = StepState { position: &x, velocity: &v, next_position: &mut nx, next_velocity: &mut nv };
             let inputs = StepInputs {
                 integrator: Integrator::PaperVerlet,
                 dt: 1.0,
@@ -362,5 +390,64 @@ mod tests {
         assert_eq!(err.quantity, InstabilityQuantity::StepDisplacement);
         assert_eq!((err.value, err.limit), (1.0, 0.25));
         assert!(run(0.2).is_ok());
+    }
+
+    /// The forces `step_forces` gives are those the step applied: the
+    /// velocity change of each explicit scheme is the total force's impulse
+    /// (to rounding), the overdamped velocity balances it to zero, and a
+    /// fixed particle feels its relative drag alone.
+    #[test]
+    fn step_forces_are_the_forces_the_step_applied() {
+        let motion = [
+            KindMotion { inverse_mass: 0.5, drag: 0.3, medium_drag: 1.0, mobile: true },
+            KindMotion { inverse_mass: 0.5, drag: 0.3, medium_drag: 1.0, mobile: false },
+        ];
+        let mean = Vector::<2>::new(-1.0, 0.5);
+        struct Pushed(Vector<2>);
+        impl GatheredForces<2> for Pushed {
+            fn pair_force(&self, _: usize) -> Vector<2> {
+                Vector::<2>::new(4.0, -1.0)
+            }
+            fn neighbour_mean_velocity(&self, _: usize) -> Option<Vector<2>> {
+                Some(self.0)
+            }
+        }
+        let (dt, start) = (0.1, Vector::<2>::new(2.0, 1.0));
+        for integrator in [Integrator::PaperVerlet, Integrator::VelocityVerlet, Integrator::Overdamped] {
+            for first_step in [true, false] {
+                let inputs = StepInputs {
+                    integrator,
+                    dt,
+                    first_step,
+                    motion: &motion,
+                    kind: &[0, 1],
+                    radius: &[100.0; 2],
+                    external: &[Vector::<2>::new(0.0, 2.0); 2],
+                    guard: &Guard::default(),
+                };
+                let (x, v) = (vec![Vector::<2>::zeros(); 2], vec![start; 2]);
+                let (mut nx, mut nv) = (vec![Vector::zeros(); 2], vec![Vector::zeros(); 2]);
+                let state = StepState { position: &x, velocity: &v, next_position: &mut nx, next_velocity: &mut nv };
+                advance(&inputs, &Pushed(mean), state).unwrap();
+                let (total, drag) = step_forces(&inputs, &Pushed(mean), 0, start, nv[0]);
+                let pair = Vector::<2>::new(4.0, 1.0);
+                assert!((total - drag - pair).norm() < 1e-15, "{integrator:?}: total = pair + external + drag");
+                // the impulse of the force the step took: a whole kick, one
+                // half kick on a run's first step, two halves after it
+                let impulse = match (integrator, first_step) {
+                    (Integrator::Overdamped, _) => Vector::zeros(),
+                    (Integrator::VelocityVerlet, true) => total * 0.5 * 0.5 * dt,
+                    _ => total * 0.5 * dt,
+                };
+                let expected = if integrator.is_overdamped() { Vector::zeros() } else { nv[0] - start };
+                assert!((expected - impulse).norm() < 1e-14, "{integrator:?} {first_step}: {expected} {impulse}");
+                if integrator.is_overdamped() {
+                    assert!(total.norm() < 1e-14, "the overdamped velocity balances the forces: {total}");
+                }
+                let (fixed_total, fixed_drag) = step_forces(&inputs, &Pushed(mean), 1, start, nv[1]);
+                assert_eq!(fixed_drag, (mean - start) * 0.3, "a fixed particle: relative drag alone");
+                assert_eq!(fixed_total, pair + fixed_drag);
+            }
+        }
     }
 }

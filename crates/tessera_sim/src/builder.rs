@@ -698,8 +698,8 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
             systems::neighbours::<L, D>.in_set(TesseraSet::Neighbours),
             systems::forces::<L, D>.in_set(TesseraSet::Forces),
             systems::integrate::<L, D>.in_set(TesseraSet::Integrate),
-            systems::writeback::<D>.in_set(TesseraSet::Writeback),
-            systems::sync_for_rules::<D>.in_set(SyncForRules),
+            systems::writeback::<L, D>.in_set(TesseraSet::Writeback),
+            systems::sync_for_rules::<L, D>.in_set(SyncForRules),
         ));
         schedule.configure_sets(SyncForRules.before(TesseraSet::Rules));
         if self.time_stages {

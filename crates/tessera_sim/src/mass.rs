@@ -82,9 +82,12 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         let world = self.world_mut();
         world.resource_mut::<Settings>().dt = choice.dt;
         let keep_momentum = old / scale;
-        for v in &mut world.resource_mut::<Packed<D>>().velocity {
+        let mut packed = world.resource_mut::<Packed<D>>();
+        for v in &mut packed.velocity {
             *v *= keep_momentum;
         }
+        // the last step's drag was made from the velocities before
+        packed.last_step = crate::resources::LastStep::None;
         let velocities = world.resource::<Packed<D>>().velocity.clone();
         let mut query = world.query::<(&PackSlot, &mut Velocity<D>)>();
         for (slot, mut v) in query.iter_mut(world) {

@@ -144,10 +144,10 @@ pub struct Packed<const D: usize> {
     /// What the force pass after a rebuild gathers into for the critical
     /// step's bound, kept for the next (no fresh memory at a rebuild).
     pub bound_scratch: BoundScratch,
-    /// Total force at the last step, N.
-    pub total_force: Vec<Vector<D>>,
-    /// Drag part of the total force, N.
-    pub drag_force: Vec<Vector<D>>,
+    /// Where the velocities of the last step are, from which its total and
+    /// drag forces are made when something reads them
+    /// ([`Self::last_step_velocities`]): the step stores neither.
+    pub last_step: LastStep,
     /// The layout changed (spawn, despawn, kind change): rebuild and re-sort.
     pub layout_dirty: bool,
     /// Whether a user's systems run in the step: then any step may read or
@@ -175,6 +175,22 @@ pub struct Packed<const D: usize> {
     pub boundary: Boundary<D>,
 }
 
+/// The last step whose forces can be made from the buffers: they need the
+/// pair sums of its force pass and its velocities at start and end.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LastStep {
+    /// None since the buffers last changed (no step yet, one under way, a
+    /// step halted before its forces, or velocities changed between steps).
+    #[default]
+    None,
+    /// The step advanced: its start in [`Packed::spare_state`], its end in
+    /// the buffers.
+    Advanced,
+    /// The step failed the guard: its start in the buffers, its end (not
+    /// kept) in [`Packed::spare_state`].
+    Failed,
+}
+
 impl<const D: usize> Packed<D> {
     /// Number of packed particles.
     pub fn len(&self) -> usize {
@@ -184,6 +200,17 @@ impl<const D: usize> Packed<D> {
     /// Whether no particle is packed.
     pub fn is_empty(&self) -> bool {
         self.position.is_empty()
+    }
+
+    /// The integrator velocities of slot `s` at the start and at the end of
+    /// the last step ([`LastStep`]), where they are at hand.
+    pub fn last_step_velocities(&self, s: usize) -> Option<(Vector<D>, Vector<D>)> {
+        let (kept, other) = (self.velocity.get(s)?, self.spare_state.1.get(s)?);
+        match self.last_step {
+            LastStep::None => None,
+            LastStep::Advanced => Some((*other, *kept)),
+            LastStep::Failed => Some((*kept, *other)),
+        }
     }
 
     /// Read-only view for the force kernels.

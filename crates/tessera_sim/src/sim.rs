@@ -12,7 +12,7 @@ use tessera_mechanics::{
 use crate::{
     builder::critical_source_text,
     resources::{Clock, Halt, Model, Neighbourhood, Packed, Settings, WallSet},
-    systems::{WritebackData, copy_to_components},
+    systems::{StepForceModel, WritebackData, copy_to_components},
 };
 
 /// Why a step failed.
@@ -202,9 +202,13 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         if !self.world.resource::<Packed<D>>().components_stale {
             return;
         }
+        let model = self.world.resource::<Model<L>>();
+        let (motion, drag) = (model.motion.clone(), model.drag);
+        let settings = self.world.resource::<Settings>().clone();
         self.world.resource_scope(|world, mut packed: bevy_ecs::world::Mut<Packed<D>>| {
             let mut query = world.query::<WritebackData<D>>();
-            copy_to_components(&packed, query.iter_mut(world));
+            let forces = StepForceModel { motion: &motion, drag, settings: &settings };
+            copy_to_components(&packed, &forces, query.iter_mut(world));
             packed.bypass_change_detection().components_stale = false;
         });
     }
@@ -226,19 +230,24 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         self.particles().into_iter().map(|p| p.position).collect()
     }
 
-    /// The forces of the last step, by ascending id.
+    /// The forces of the last step, by ascending id: empty before the first
+    /// step, and until the next one after [`Self::set_mass_scale`] (which
+    /// changes the velocities the drag is made from).
     pub fn last_forces(&self) -> Vec<ForceBreakdown<D>> {
         let packed = self.world.resource::<Packed<D>>();
-        let mut out: Vec<_> = (0..packed.total_force.len())
-            .map(|s| {
-                let sum = packed.sums.get(s).unwrap_or_default();
-                ForceBreakdown {
+        let model = self.world.resource::<Model<L>>();
+        let forces = StepForceModel { motion: &model.motion, drag: model.drag, settings: self.world.resource() };
+        let mut out: Vec<_> = (0..packed.len())
+            .filter_map(|s| {
+                let (total, drag) = forces.last_step(packed, s)?;
+                let sum = packed.sums.get(s)?;
+                Some(ForceBreakdown {
                     id: ParticleId(packed.id[s]),
                     pair: sum.force,
-                    drag: packed.drag_force[s],
-                    total: packed.total_force[s],
+                    drag,
+                    total,
                     neighbours: sum.neighbours,
-                }
+                })
             })
             .collect();
         out.sort_by_key(|f| f.id);

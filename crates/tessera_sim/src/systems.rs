@@ -16,7 +16,7 @@ use tessera_core::{
     CellId, CellMember, ContactForce, ExternalForce, Force, InstabilityError, InstabilityQuantity, Kind, PackSlot,
     Particle, ParticleId, Position, Radius, Real, Vector, Velocity,
 };
-use tessera_integrate::{GatheredForces, StepInputs, StepState, advance};
+use tessera_integrate::{GatheredForces, KindMotion, StepInputs, StepState, advance, step_forces};
 use tessera_mechanics::{
     CriticalSource, CriticalStep, ForceModel, PairForce, PairLaw, PairSum, PairSums, kernel,
     timestep::{SceneExtent, configuration_critical_step, name_stiffest_partner},
@@ -25,7 +25,7 @@ use tessera_mechanics::{
 use tessera_spatial::{CellGrid, VerletList};
 
 use crate::{
-    resources::{Clock, Halt, Model, Neighbourhood, Packed, Settings, WallSet},
+    resources::{Clock, Halt, LastStep, Model, Neighbourhood, Packed, Settings, WallSet},
     rules::{CurrentPhase, RuleBook},
 };
 
@@ -71,6 +71,8 @@ pub(crate) fn pack<const D: usize>(
     if halt.0.is_some() {
         return;
     }
+    // the buffers change from here on: the last step's forces are no longer at hand
+    packed.last_step = LastStep::None;
     let count = queries.p0().iter().len();
     // a particle without a slot is one spawned since the last pack, which
     // only a rule that ran in this step (`rules_run`, decided before the
@@ -380,38 +382,29 @@ pub(crate) fn integrate<L: PairLaw, const D: usize>(
     }
     let packed = &mut *packed;
     let n = packed.len();
-    packed.total_force.resize(n, Vector::zeros());
-    packed.drag_force.resize(n, Vector::zeros());
-    packed.spare_state.0.resize(n, Vector::zeros());
-    packed.spare_state.1.resize(n, Vector::zeros());
-    let inputs = StepInputs {
-        integrator: settings.integrator,
-        dt: settings.dt,
-        first_step: packed.first_step,
-        motion: &model.motion,
-        kind: &packed.kind,
-        radius: &packed.radius,
-        external: &packed.external,
-        guard: &settings.guard,
-    };
+    // the buffers the step writes, out of the packed state it reads
+    let (mut next_position, mut next_velocity) = std::mem::take(&mut packed.spare_state);
+    next_position.resize(n, Vector::zeros());
+    next_velocity.resize(n, Vector::zeros());
+    let inputs = step_inputs(packed, &model.motion, &settings);
     let state = StepState {
         position: &packed.position,
         velocity: &packed.velocity,
-        next_position: &mut packed.spare_state.0,
-        next_velocity: &mut packed.spare_state.1,
-        total_force: &mut packed.total_force,
-        drag_force: &mut packed.drag_force,
+        next_position: &mut next_position,
+        next_velocity: &mut next_velocity,
     };
     // the integrator's loop is compiled for what the force pass gathered
     let result = match &packed.sums {
         PairSums::Force(forces) => advance(&inputs, &ForcesOnly(forces), state),
         PairSums::Full(sums) => advance(&inputs, &WholeSums { sums, drag: model.drag }, state),
     };
+    packed.spare_state = (next_position, next_velocity);
     match result {
         Ok(()) => {
             // the new state in, the state at the start of the step kept beside it
             std::mem::swap(&mut packed.position, &mut packed.spare_state.0);
             std::mem::swap(&mut packed.velocity, &mut packed.spare_state.1);
+            packed.last_step = LastStep::Advanced;
             packed.first_step = false;
             clock.step += 1;
             clock.time += settings.dt;
@@ -419,6 +412,7 @@ pub(crate) fn integrate<L: PairLaw, const D: usize>(
         Err(v) => {
             // the buffers keep the state at the start of the failed step; the
             // culprit's pair is read there
+            packed.last_step = LastStep::Failed;
             let partner = deepest_neighbour(packed, &hood.list, v.index).map(|j| ParticleId(packed.id[j]));
             let hint = match v.quantity {
                 InstabilityQuantity::NonFinite => "a force or position became NaN or infinite; lower the time step",
@@ -435,6 +429,52 @@ pub(crate) fn integrate<L: PairLaw, const D: usize>(
                 hint: hint.into(),
             });
         }
+    }
+}
+
+/// What the integrator reads besides the forces and the state it advances.
+fn step_inputs<'a, const D: usize>(
+    packed: &'a Packed<D>,
+    motion: &'a [KindMotion],
+    settings: &'a Settings,
+) -> StepInputs<'a, D> {
+    StepInputs {
+        integrator: settings.integrator,
+        dt: settings.dt,
+        first_step: packed.first_step,
+        motion,
+        kind: &packed.kind,
+        radius: &packed.radius,
+        external: &packed.external,
+        guard: &settings.guard,
+    }
+}
+
+/// What the total and drag forces of the last step are made from besides
+/// the buffers: the kinds' motion, whether relative drag acts, and the
+/// settings. The step stores neither force; a reader that asks (the
+/// components' copy, [`crate::Sim::last_forces`]) makes them.
+pub(crate) struct StepForceModel<'a> {
+    /// Mass and drag per kind.
+    pub motion: &'a [KindMotion],
+    /// Whether relative drag acts ([`Model::drag`]).
+    pub drag: bool,
+    /// The integrator and its settings.
+    pub settings: &'a Settings,
+}
+
+impl StepForceModel<'_> {
+    /// The total and drag force of the last step on the particle in slot
+    /// `s` (`tessera_integrate::step_forces`, to the bits the step applied),
+    /// or `None` where the buffers no longer hold that step
+    /// ([`Packed::last_step_velocities`]).
+    pub(crate) fn last_step<const D: usize>(&self, packed: &Packed<D>, s: usize) -> Option<(Vector<D>, Vector<D>)> {
+        let (start, end) = packed.last_step_velocities(s)?;
+        let inputs = step_inputs(packed, self.motion, self.settings);
+        Some(match &packed.sums {
+            PairSums::Force(forces) => step_forces(&inputs, &ForcesOnly(forces), s, start, end),
+            PairSums::Full(sums) => step_forces(&inputs, &WholeSums { sums, drag: self.drag }, s, start, end),
+        })
     }
 }
 
@@ -473,9 +513,15 @@ pub(crate) type WritebackData<const D: usize> = (
 /// ([`Packed::components_stale`]): a scene that asked for nothing between
 /// steps pays for no copy, and one whose rules run every tenth step, or in
 /// one phase, copies only then.
-pub(crate) fn writeback<const D: usize>(mut packed: ResMut<Packed<D>>, mut particles: Query<WritebackData<D>>) {
+pub(crate) fn writeback<L: PairLaw, const D: usize>(
+    mut packed: ResMut<Packed<D>>,
+    model: Res<Model<L>>,
+    settings: Res<Settings>,
+    mut particles: Query<WritebackData<D>>,
+) {
     if packed.watch_changes {
-        copy_to_components(&packed, particles.iter_mut());
+        let forces = StepForceModel { motion: &model.motion, drag: model.drag, settings: &settings };
+        copy_to_components(&packed, &forces, particles.iter_mut());
     } else {
         packed.bypass_change_detection().components_stale = true;
     }
@@ -489,8 +535,10 @@ pub(crate) struct SyncForRules;
 /// Decides whether any rule runs in this step ([`Packed::rules_run`]) and,
 /// if one does, brings the components up to date before the rules, so that
 /// they read the current state.
-pub(crate) fn sync_for_rules<const D: usize>(
+pub(crate) fn sync_for_rules<L: PairLaw, const D: usize>(
     mut packed: ResMut<Packed<D>>,
+    model: Res<Model<L>>,
+    settings: Res<Settings>,
     book: Res<RuleBook>,
     clock: Res<Clock>,
     phase: Res<CurrentPhase>,
@@ -500,25 +548,28 @@ pub(crate) fn sync_for_rules<const D: usize>(
     let packed = packed.bypass_change_detection();
     packed.rules_run = rules_run;
     if rules_run && packed.components_stale {
-        copy_to_components(packed, particles.iter_mut());
+        let forces = StepForceModel { motion: &model.motion, drag: model.drag, settings: &settings };
+        copy_to_components(packed, &forces, particles.iter_mut());
         packed.components_stale = false;
     }
 }
 
 /// Copies positions, velocities, forces and contact forces from the buffers
 /// into the components, without marking them changed: the next pack copies
-/// only what others change.
+/// only what others change. The total forces are made from the last step
+/// (`forces`); where the buffers no longer hold it (a step halted before
+/// its forces), the components keep the forces they had.
 pub(crate) fn copy_to_components<'w, 's, const D: usize>(
     packed: &Packed<D>,
+    forces: &StepForceModel,
     particles: impl Iterator<Item = QueryItem<'w, 's, WritebackData<D>>>,
 ) {
     for (slot, mut x, mut v, force, contact) in particles {
         let s = slot.0 as usize;
         x.bypass_change_detection().0 = packed.position[s];
         v.bypass_change_detection().0 = packed.velocity[s];
-        // a step halted before its forces (a particle spawned in it has none yet)
-        if let (Some(mut f), Some(total)) = (force, packed.total_force.get(s)) {
-            f.bypass_change_detection().0 = *total;
+        if let (Some(mut f), Some((total, _))) = (force, forces.last_step(packed, s)) {
+            f.bypass_change_detection().0 = total;
         }
         if let Some(mut c) = contact {
             c.bypass_change_detection().0 = packed.sums.contact(s);
