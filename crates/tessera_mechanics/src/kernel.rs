@@ -832,14 +832,9 @@ const LANES: usize = 4;
 /// [`forward_pass`] for the pass that gathers the force alone in a scene
 /// whose pairs share the coefficients `c`, with no bound or with the
 /// bound's shares taken where the force is evaluated (`AT_FORCE`,
-/// [`PairShares::at_force`]): its pairs [`LANES`] at a time ([`Lanes`]),
-/// each lane computed by the same operations as [`pair`] (so the sums are
-/// the same bits), without a branch on the range or on the law's regimes,
-/// so that the square roots and divisions of the lanes run side by side.
-/// The lanes' terms are then added one by one, in the list's order. A pair
-/// out of range adds `+0` to the row, which leaves a sum that started at
-/// `+0` as it is, and `-0` to its partner, which leaves any sum as it is;
-/// it adds no share to the bound.
+/// [`PairShares::at_force`]): its pairs [`LANES`] at a time
+/// ([`lane_batch`]), and a last one to three together in one batch whose
+/// other lanes are out of range.
 #[inline(always)]
 fn forward_pass_in_lanes<L: PairLaw, const D: usize, S: Gather<D>, const IMAGE: bool, const AT_FORCE: bool>(
     law: &L,
@@ -851,60 +846,88 @@ fn forward_pass_in_lanes<L: PairLaw, const D: usize, S: Gather<D>, const IMAGE: 
     window: &mut Window<S>,
 ) {
     let row = Row::of(p, i);
-    let ri = Lanes::splat(row.radius);
-    let range = Lanes::splat(law.range(c));
-    let radius_beyond_contact = law.radius_beyond_contact(c);
     let mut mine = S::default();
     let partners = list.forward(i);
     let mut chunks = partners.chunks_exact(LANES);
     for js in &mut chunks {
-        let j: [usize; LANES] = std::array::from_fn(|l| js[l] as usize);
-        let x: [Vector<D>; LANES] = j.map(|j| p.position[j]);
-        // the separations, axis by axis across the lanes
-        let d: [Lanes; D] = std::array::from_fn(|k| {
-            let d = Lanes::new(x.map(|x| x[k])) - Lanes::splat(row.x[k]);
-            if IMAGE { near_image_lanes(d, row.lengths[k]) } else { d }
-        });
-        let rj = Lanes::new(j.map(|j| p.radius[j]));
-        let r2 = d.iter().fold(Lanes::ZERO, |r2, &d| r2 + d * d);
-        let contact = ri + rj;
-        let reach = contact + range;
-        let inside = r2.simd_le(reach * reach);
-        if (inside & r2.simd_eq(Lanes::ZERO)).any() {
-            // coincident particles take their axis by id: the scalar pair
-            for &j in &j {
-                pair::<L, D, S, false, false, IMAGE, AT_FORCE>(law, &Uniform(c), bound, p, &row, j, &mut mine, window);
-            }
-            continue;
-        }
-        let r = r2.sqrt();
-        let alpha = contact - r;
-        let scale = Lanes::ONE / r;
-        // equivalent_radius, lane by lane; the bound reads it at every overlap
-        let r_star_bound = rj.is_inf().select(ri, ri * rj / (ri + rj));
-        let r_star = if radius_beyond_contact {
-            r_star_bound
-        } else {
-            alpha.simd_ge(Lanes::ZERO).select(r_star_bound, Lanes::ZERO)
-        };
-        let magnitude = inside.select(law.forces(c, alpha, r_star) * scale, Lanes::ZERO);
-        let push: [[Real; LANES]; D] = d.map(|d| (d * magnitude).to_array());
-        let stiffness = if AT_FORCE { law.max_stiffnesses(c, alpha, r_star_bound).to_array() } else { [0.0; LANES] };
-        let in_range = inside.to_bitmask();
-        for (l, &j) in j.iter().enumerate() {
-            let push = Vector::<D>::from_fn(|k, _| push[k][l]);
-            *mine.force_mut() += push;
-            *window.at(j).force_mut() += -push;
-            if AT_FORCE && in_range & (1 << l) != 0 {
-                add_share(&mut mine, bound.share(p, row.i, j, stiffness[l]));
-                add_share(window.at(j), bound.share(p, j, row.i, stiffness[l]));
-            }
-        }
+        let j = std::array::from_fn(|l| js[l] as usize);
+        lane_batch::<L, D, S, IMAGE, AT_FORCE>(law, c, bound, p, &row, j, LANES, &mut mine, window);
     }
-    for &j in chunks.remainder() {
-        pair::<L, D, S, false, false, IMAGE, AT_FORCE>(law, &Uniform(c), bound, p, &row, j as usize, &mut mine, window);
+    let rest = chunks.remainder();
+    if let Some(&first) = rest.first() {
+        // the lanes past the rest repeat its first partner, out of range
+        let j = std::array::from_fn(|l| rest.get(l).copied().unwrap_or(first) as usize);
+        lane_batch::<L, D, S, IMAGE, AT_FORCE>(law, c, bound, p, &row, j, rest.len(), &mut mine, window);
     }
     window.at(i).absorb(&mine);
+}
+
+/// The pairs of `row` with its partners `j`, the first `count` of them
+/// (the lanes after take a radius of NaN, which no pair is in range of, and
+/// add nothing), side by side in [`Lanes`]: each lane computed by the same
+/// operations as [`pair`] (so the sums are the same bits), without a branch
+/// on the range or on the law's regimes, so that the square roots and
+/// divisions of the lanes run side by side. The lanes' terms are then
+/// added one by one, in the list's order. A pair out of range adds `+0` to
+/// the row, which leaves a sum that started at `+0` as it is, and `-0` to
+/// its partner, which leaves any sum as it is; it adds no share to the
+/// bound.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn lane_batch<L: PairLaw, const D: usize, S: Gather<D>, const IMAGE: bool, const AT_FORCE: bool>(
+    law: &L,
+    c: &L::Coefficients,
+    bound: &impl PairShares<L, D>,
+    p: &PackedParticles<D>,
+    row: &Row<D>,
+    j: [usize; LANES],
+    count: usize,
+    mine: &mut S,
+    window: &mut Window<S>,
+) {
+    let ri = Lanes::splat(row.radius);
+    let x: [Vector<D>; LANES] = j.map(|j| p.position[j]);
+    // the separations, axis by axis across the lanes
+    let d: [Lanes; D] = std::array::from_fn(|k| {
+        let d = Lanes::new(x.map(|x| x[k])) - Lanes::splat(row.x[k]);
+        if IMAGE { near_image_lanes(d, row.lengths[k]) } else { d }
+    });
+    let rj = Lanes::new(std::array::from_fn(|l| if l < count { p.radius[j[l]] } else { Real::NAN }));
+    let r2 = d.iter().fold(Lanes::ZERO, |r2, &d| r2 + d * d);
+    let contact = ri + rj;
+    let reach = contact + Lanes::splat(law.range(c));
+    let inside = r2.simd_le(reach * reach);
+    let j = &j[..count];
+    if (inside & r2.simd_eq(Lanes::ZERO)).any() {
+        // coincident particles take their axis by id: the scalar pair
+        for &j in j {
+            pair::<L, D, S, false, false, IMAGE, AT_FORCE>(law, &Uniform(c), bound, p, row, j, mine, window);
+        }
+        return;
+    }
+    let r = r2.sqrt();
+    let alpha = contact - r;
+    let scale = Lanes::ONE / r;
+    // equivalent_radius, lane by lane; the bound reads it at every overlap
+    let r_star_bound = rj.is_inf().select(ri, ri * rj / (ri + rj));
+    let r_star = if law.radius_beyond_contact(c) {
+        r_star_bound
+    } else {
+        alpha.simd_ge(Lanes::ZERO).select(r_star_bound, Lanes::ZERO)
+    };
+    let magnitude = inside.select(law.forces(c, alpha, r_star) * scale, Lanes::ZERO);
+    let push: [[Real; LANES]; D] = d.map(|d| (d * magnitude).to_array());
+    let stiffness = if AT_FORCE { law.max_stiffnesses(c, alpha, r_star_bound).to_array() } else { [0.0; LANES] };
+    let in_range = inside.to_bitmask();
+    for (l, &j) in j.iter().enumerate() {
+        let push = Vector::<D>::from_fn(|k, _| push[k][l]);
+        *mine.force_mut() += push;
+        *window.at(j).force_mut() += -push;
+        if AT_FORCE && in_range & (1 << l) != 0 {
+            add_share(mine, bound.share(p, row.i, j, stiffness[l]));
+            add_share(window.at(j), bound.share(p, j, row.i, stiffness[l]));
+        }
+    }
 }
 
 /// [`near_image`] of the lanes `d` along an axis of side `length`, by the
