@@ -674,13 +674,16 @@ struct Row<const D: usize> {
 }
 
 impl<const D: usize> Row<D> {
+    /// The row of `i`; its kind and cell are read only where the pairs'
+    /// `coefficients` depend on them (zero otherwise, and never read).
     #[inline(always)]
-    fn of(p: &PackedParticles<D>, i: usize) -> Self {
+    fn of<C>(p: &PackedParticles<D>, i: usize, coefficients: &impl PairCoefficients<C>) -> Self {
         let lengths = match p.boundary {
             Boundary::Periodic { lengths, .. } => lengths,
             Boundary::Open => Vector::<D>::zeros(),
         };
-        Self { i, x: p.position[i], radius: p.radius[i], kind: p.kind[i], cell: p.cell[i], lengths }
+        let (kind, cell) = if coefficients.shared().is_some() { (0, 0) } else { (p.kind[i], p.cell[i]) };
+        Self { i, x: p.position[i], radius: p.radius[i], kind, cell, lengths }
     }
 
     /// The separation from this row's particle to `x`, imaged where `IMAGE`.
@@ -715,7 +718,7 @@ fn forward_pass<
     i: usize,
     window: &mut Window<S>,
 ) {
-    let row = Row::of(p, i);
+    let row = Row::of(p, i, coefficients);
     let mut mine = S::default();
     for &j in list.forward(i) {
         pair::<L, D, S, DRAG, CONTACT, IMAGE, AT_FORCE>(
@@ -845,7 +848,7 @@ fn forward_pass_in_lanes<L: PairLaw, const D: usize, S: Gather<D>, const IMAGE: 
     i: usize,
     window: &mut Window<S>,
 ) {
-    let row = Row::of(p, i);
+    let row = Row::of(p, i, &Uniform(c));
     let mut mine = S::default();
     let partners = list.forward(i);
     let mut chunks = partners.chunks_exact(LANES);
