@@ -4,6 +4,7 @@
 //! (including an interrupted run, which leaves a checkpoint to resume from).
 
 use std::{
+    io::Write,
     path::PathBuf,
     process::ExitCode,
     sync::{
@@ -166,22 +167,28 @@ fn execute(cli: Cli) -> Result<(), CliError> {
             }
             Ok(())
         }
-        Command::Check { scene, seed, sets } => {
-            print!("{}", tessera_cli::check(&scene, &sets, seed)?);
-            Ok(())
-        }
+        Command::Check { scene, seed, sets } => to_stdout(&tessera_cli::check(&scene, &sets, seed)?),
         Command::Render { frame, out, colour_by, width } => tessera_cli::render(&frame, &out, colour_by.into(), width),
         Command::Bench { workload, n, steps, threads } => {
             let report = tessera_cli::bench(&tessera_cli::BenchOptions { workload, n, steps, threads })?;
-            for line in report.lines() {
-                println!("{line}");
-            }
-            Ok(())
+            to_stdout(&report.lines().iter().map(|line| format!("{line}\n")).collect::<String>())
         }
         Command::Schema => {
-            println!("{}", serde_json::to_string_pretty(&tessera_scene::schema()).unwrap_or_default());
-            Ok(())
+            to_stdout(&format!("{}\n", serde_json::to_string_pretty(&tessera_scene::schema()).unwrap_or_default()))
         }
+    }
+}
+
+/// Writes a command's report to standard output. A reader that stops early
+/// (`tessera bench ... | head -1`) closes the pipe: that ends the output
+/// quietly, as it ends `cat`'s; any other failure to write is an error.
+fn to_stdout(text: &str) -> Result<(), CliError> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(CliError::Other(format!("could not write to standard output: {e}")))
+        }
+        _ => Ok(()),
     }
 }
 

@@ -285,6 +285,26 @@ fn binary_exit_codes_and_messages() {
     assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
 }
 
+/// A reader that stops early closes the pipe (`tessera bench ... | head -1`):
+/// the command ends quietly with success, as `cat` does, and no panic is
+/// printed. The pipe is closed before the child starts writing, so its write
+/// meets the closed pipe (or, should it win the race, the test still asserts
+/// a clean exit).
+#[test]
+fn a_closed_standard_output_ends_a_command_quietly() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .arg("schema")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
 #[test]
 fn a_3d_scene_runs_and_is_pictured_in_two_panels() {
     let tmp = tempfile::tempdir().unwrap();
