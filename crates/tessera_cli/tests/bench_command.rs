@@ -43,3 +43,13 @@ fn bad_workloads_and_sizes_are_bad_input() {
         assert!(e.to_string().starts_with(names), "{e}");
     }
 }
+
+/// A size no machine holds is refused before anything is allocated (Linux,
+/// where the available memory is known).
+#[cfg(target_os = "linux")]
+#[test]
+fn a_size_past_the_machines_memory_is_bad_input() {
+    let e = bench(&options("hertz-short", 1 << 50)).unwrap_err();
+    assert_eq!(e.exit_code(), 2, "{e}");
+    assert!(e.to_string().starts_with("--n: 1125899906842624 particles need about"), "{e}");
+}
