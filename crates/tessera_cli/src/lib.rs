@@ -3,7 +3,7 @@
 //! The `tessera` command as a library: [`run`] (a scene through its protocol
 //! into a run directory), [`sweep`] (a parameter grid of runs, here or as a
 //! Slurm job array), [`check`] (validate and estimate), [`render`] (a frame
-//! to PNG), [`bench`] (a peer workload, timed) and the exit code of every
+//! to PNG), [`bench()`] (a peer workload, timed) and the exit code of every
 //! failure ([`CliError`]).
 
 mod bench;

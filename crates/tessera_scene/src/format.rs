@@ -198,7 +198,7 @@ pub enum AttractionUnitsName {
     SiLiteral,
     /// P = k alpha.
     SiWithoutRadius,
-    /// P = k R*[um] alpha[um]: lengths in micrometres, result in newtons.
+    /// `P = k R*[um] alpha[um]`: lengths in micrometres, result in newtons.
     #[default]
     MicrometreLengths,
 }

@@ -375,7 +375,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
         self
     }
 
-    /// Compute per-particle contact-force magnitudes ([`ContactForce`]).
+    /// Compute per-particle contact-force magnitudes ([`ContactForce`](tessera_core::ContactForce)).
     pub fn track_contact_force(mut self, on: bool) -> Self {
         self.track_contact = on;
         self

@@ -203,7 +203,7 @@ impl<const D: usize> Packed<D> {
     }
 
     /// The integrator velocities of slot `s` at the start and at the end of
-    /// the last step ([`LastStep`]), where they are at hand.
+    /// the last step (`LastStep`), where they are at hand.
     pub fn last_step_velocities(&self, s: usize) -> Option<(Vector<D>, Vector<D>)> {
         let (kept, other) = (self.velocity.get(s)?, self.spare_state.1.get(s)?);
         match self.last_step {
