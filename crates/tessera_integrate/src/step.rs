@@ -251,9 +251,7 @@ impl<const D: usize> StepInputs<'_, D> {
             None => Ok(()),
         }
     }
-}
 
-impl<const D: usize> StepInputs<'_, D> {
     /// The pair and wall forces on `i` and its external force, N.
     #[inline]
     fn applied<G: GatheredForces<D>>(&self, forces: &G, i: usize) -> Vector<D> {

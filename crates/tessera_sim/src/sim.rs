@@ -236,7 +236,7 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
     pub fn last_forces(&self) -> Vec<ForceBreakdown<D>> {
         let packed = self.world.resource::<Packed<D>>();
         let model = self.world.resource::<Model<L>>();
-        let forces = StepForceModel { motion: &model.motion, drag: model.drag, settings: self.world.resource() };
+        let forces = StepForceModel::of(model, self.world.resource());
         let mut out: Vec<_> = (0..packed.len())
             .filter_map(|s| {
                 let (total, drag) = forces.last_step(packed, s)?;

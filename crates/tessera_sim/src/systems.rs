@@ -463,7 +463,12 @@ pub(crate) struct StepForceModel<'a> {
     pub settings: &'a Settings,
 }
 
-impl StepForceModel<'_> {
+impl<'a> StepForceModel<'a> {
+    /// The model's motion and drag switch, with the settings.
+    pub(crate) fn of<L: PairLaw>(model: &'a Model<L>, settings: &'a Settings) -> Self {
+        Self { motion: &model.motion, drag: model.drag, settings }
+    }
+
     /// The total and drag force of the last step on the particle in slot
     /// `s` (`tessera_integrate::step_forces`, to the bits the step applied),
     /// or `None` where the buffers no longer hold that step
@@ -520,7 +525,7 @@ pub(crate) fn writeback<L: PairLaw, const D: usize>(
     mut particles: Query<WritebackData<D>>,
 ) {
     if packed.watch_changes {
-        let forces = StepForceModel { motion: &model.motion, drag: model.drag, settings: &settings };
+        let forces = StepForceModel::of(&model, &settings);
         copy_to_components(&packed, &forces, particles.iter_mut());
     } else {
         packed.bypass_change_detection().components_stale = true;
@@ -548,7 +553,7 @@ pub(crate) fn sync_for_rules<L: PairLaw, const D: usize>(
     let packed = packed.bypass_change_detection();
     packed.rules_run = rules_run;
     if rules_run && packed.components_stale {
-        let forces = StepForceModel { motion: &model.motion, drag: model.drag, settings: &settings };
+        let forces = StepForceModel::of(&model, &settings);
         copy_to_components(packed, &forces, particles.iter_mut());
         packed.components_stale = false;
     }
