@@ -12,7 +12,8 @@ use tessera_mechanics::{
 use crate::{
     builder::critical_source_text,
     resources::{Clock, Halt, Model, Neighbourhood, Packed, Settings, WallSet},
-    systems::{StepForceModel, WritebackData, copy_to_components},
+    stages::StepForceModel,
+    systems::{WritebackData, copy_to_components},
 };
 
 /// Why a step failed.

@@ -11,15 +11,13 @@ use bevy_ecs::{
     schedule::SystemSet,
     system::{ParamSet, Query, Res, ResMut},
 };
-use rayon::prelude::*;
 use tessera_core::{
     CellId, CellMember, ContactForce, ExternalForce, Force, InstabilityError, InstabilityQuantity, Kind, PackSlot,
     Particle, ParticleId, Position, Radius, Real, Vector, Velocity,
 };
-use tessera_integrate::{GatheredForces, KindMotion, StepInputs, StepState, advance, step_forces};
 use tessera_mechanics::{
-    CriticalSource, CriticalStep, ForceModel, PairForce, PairLaw, PairSum, PairSums, kernel,
-    timestep::{SceneExtent, configuration_critical_step, name_stiffest_partner},
+    CriticalSource, CriticalStep, PairLaw, kernel,
+    timestep::{configuration_critical_step, name_stiffest_partner},
     wall::wall_forces,
 };
 use tessera_spatial::{CellGrid, VerletList};
@@ -27,6 +25,7 @@ use tessera_spatial::{CellGrid, VerletList};
 use crate::{
     resources::{Clock, Halt, LastStep, Model, Neighbourhood, Packed, Settings, WallSet},
     rules::{CurrentPhase, RuleBook},
+    stages::{StepForceModel, scene_extent},
 };
 
 /// The pack stage's queries: every particle (for a re-layout), and the
@@ -166,15 +165,7 @@ fn rebuild<L: PairLaw, const D: usize>(
     settings: &Settings,
     slots: &mut Query<&mut PackSlot>,
 ) {
-    if packed.boundary.is_periodic() {
-        // into the box, so that separations stay within one box length of their
-        // image until the next rebuild (the kernel's near image relies on it)
-        let boundary = packed.boundary;
-        packed.position.par_iter_mut().for_each(|x| *x = boundary.wrap(*x));
-    }
-    let mut grid = CellGrid::build_in(&packed.position, list_cell_size(packed, model, settings), &packed.boundary);
-    let order = grid.reorder_spatially(&packed.id);
-    packed.permute(&order);
+    let (grid, order) = packed.sort_spatially(packed.list_cell_size(model, settings.skin));
     let mut new_slot = vec![0u32; order.len()];
     for (k, &old) in order.iter().enumerate() {
         new_slot[old as usize] = k as u32;
@@ -198,11 +189,12 @@ pub(crate) fn build_list<L: PairLaw, const D: usize>(
     model: &Model<L>,
     settings: &Settings,
 ) {
-    let grid = CellGrid::build_in(&packed.position, list_cell_size(packed, model, settings), &packed.boundary);
+    let grid = CellGrid::build_in(&packed.position, packed.list_cell_size(model, settings.skin), &packed.boundary);
     list_on_grid(&grid, packed, hood, model, settings);
 }
 
-/// Builds the Verlet list on a grid of the packed slots as they are.
+/// Builds the Verlet list on a grid of the packed slots as they are, and
+/// records the state it was built from.
 fn list_on_grid<L: PairLaw, const D: usize>(
     grid: &CellGrid<D>,
     packed: &Packed<D>,
@@ -210,26 +202,10 @@ fn list_on_grid<L: PairLaw, const D: usize>(
     model: &Model<L>,
     settings: &Settings,
 ) {
-    let (kind, radius, table) = (&packed.kind, &packed.radius, &model.table);
     // the old list goes first: the peak memory of a rebuild is one list, not two
     hood.list = VerletList::default();
-    hood.list = if table.uniform().is_some() {
-        // one set of coefficients: every pair interacts, to one gap
-        let gap = table.max_range();
-        VerletList::build_with_grid(grid, &packed.position, settings.skin, |i, j| Some(radius[i] + radius[j] + gap))
-    } else {
-        VerletList::build_with_grid(grid, &packed.position, settings.skin, |i, j| {
-            table.pair_range(kind[i], kind[j]).map(|gap| radius[i] + radius[j] + gap)
-        })
-    };
+    hood.list = packed.list_on_grid(grid, model, settings.skin);
     hood.tracker.record(&packed.position, &packed.radius);
-}
-
-/// The grid cell size: the longest listed distance, so that neighbours are in
-/// adjacent cells.
-fn list_cell_size<L: PairLaw, const D: usize>(packed: &Packed<D>, model: &Model<L>, settings: &Settings) -> Real {
-    let max_radius = packed.radius.par_iter().copied().reduce(|| 0.0, Real::max);
-    2.0 * max_radius + model.table.max_range() + settings.skin
 }
 
 /// The configuration estimate of the critical step for the packed state,
@@ -244,22 +220,6 @@ pub(crate) fn configuration_step<L: PairLaw, const D: usize>(
 ) -> CriticalStep {
     let scene = scene_extent(model, settings, walls);
     configuration_critical_step(&model.law, &model.table, settings.dynamics(), &packed.view(), list, &scene, time)
-}
-
-/// What the configuration estimate needs of the scene.
-fn scene_extent<'a, L: PairLaw, const D: usize>(
-    model: &'a Model<L>,
-    settings: &Settings,
-    walls: &'a WallSet<D>,
-) -> SceneExtent<'a, D> {
-    SceneExtent {
-        max_radius: &[],
-        inertia: &model.inertia,
-        walls: &walls.walls,
-        overlap_cap: settings.overlap_cap,
-        // an adaptive step must hold until the next rebuild
-        overlap_margin: if settings.adaptive_safety().is_some() { settings.skin } else { 0.0 },
-    }
 }
 
 fn time_step_error(id: &[u64], clock: &Clock, settings: &Settings, critical: &CriticalStep) -> InstabilityError {
@@ -294,13 +254,7 @@ pub(crate) fn forces<L: PairLaw, const D: usize>(
     if halt.0.is_some() {
         return;
     }
-    let fm = ForceModel {
-        law: &model.law,
-        table: &model.table,
-        beta: &model.beta,
-        drag: model.drag,
-        contact: settings.track_contact,
-    };
+    let fm = model.force_model(&settings);
     let packed = &mut *packed;
     let mut sums = std::mem::take(&mut packed.sums);
     let mut scratch = std::mem::take(&mut packed.bound_scratch);
@@ -334,40 +288,6 @@ pub(crate) fn forces<L: PairLaw, const D: usize>(
     packed.bound_scratch = scratch;
 }
 
-/// The pair forces alone, as the integrator reads them (no relative drag).
-struct ForcesOnly<'a, const D: usize>(&'a [PairForce<D>]);
-
-impl<const D: usize> GatheredForces<D> for ForcesOnly<'_, D> {
-    #[inline]
-    fn pair_force(&self, i: usize) -> Vector<D> {
-        self.0[i].0
-    }
-
-    #[inline]
-    fn neighbour_mean_velocity(&self, _: usize) -> Option<Vector<D>> {
-        None
-    }
-}
-
-/// The whole gathered sums, with the drag neighbourhood where drag is on.
-struct WholeSums<'a, const D: usize> {
-    sums: &'a [PairSum<D>],
-    drag: bool,
-}
-
-impl<const D: usize> GatheredForces<D> for WholeSums<'_, D> {
-    #[inline]
-    fn pair_force(&self, i: usize) -> Vector<D> {
-        self.sums[i].force
-    }
-
-    #[inline]
-    fn neighbour_mean_velocity(&self, i: usize) -> Option<Vector<D>> {
-        let sum = &self.sums[i];
-        (self.drag && sum.neighbours > 0).then(|| sum.velocity_sum / sum.neighbours as Real)
-    }
-}
-
 /// Advances the packed state; on a guard violation, halts with a typed error.
 pub(crate) fn integrate<L: PairLaw, const D: usize>(
     mut packed: ResMut<Packed<D>>,
@@ -386,18 +306,7 @@ pub(crate) fn integrate<L: PairLaw, const D: usize>(
     let (mut next_position, mut next_velocity) = std::mem::take(&mut packed.spare_state);
     next_position.resize(n, Vector::zeros());
     next_velocity.resize(n, Vector::zeros());
-    let inputs = step_inputs(packed, &model.motion, &settings);
-    let state = StepState {
-        position: &packed.position,
-        velocity: &packed.velocity,
-        next_position: &mut next_position,
-        next_velocity: &mut next_velocity,
-    };
-    // the integrator's loop is compiled for what the force pass gathered
-    let result = match &packed.sums {
-        PairSums::Force(forces) => advance(&inputs, &ForcesOnly(forces), state),
-        PairSums::Full(sums) => advance(&inputs, &WholeSums { sums, drag: model.drag }, state),
-    };
+    let result = packed.advance_into(&model, &settings, &mut next_position, &mut next_velocity);
     packed.spare_state = (next_position, next_velocity);
     match result {
         Ok(()) => {
@@ -429,57 +338,6 @@ pub(crate) fn integrate<L: PairLaw, const D: usize>(
                 hint: hint.into(),
             });
         }
-    }
-}
-
-/// What the integrator reads besides the forces and the state it advances.
-fn step_inputs<'a, const D: usize>(
-    packed: &'a Packed<D>,
-    motion: &'a [KindMotion],
-    settings: &'a Settings,
-) -> StepInputs<'a, D> {
-    StepInputs {
-        integrator: settings.integrator,
-        dt: settings.dt,
-        first_step: packed.first_step,
-        motion,
-        kind: &packed.kind,
-        radius: &packed.radius,
-        external: &packed.external,
-        guard: &settings.guard,
-    }
-}
-
-/// What the total and drag forces of the last step are made from besides
-/// the buffers: the kinds' motion, whether relative drag acts, and the
-/// settings. The step stores neither force; a reader that asks (the
-/// components' copy, [`crate::Sim::last_forces`]) makes them.
-pub(crate) struct StepForceModel<'a> {
-    /// Mass and drag per kind.
-    pub motion: &'a [KindMotion],
-    /// Whether relative drag acts ([`Model::drag`]).
-    pub drag: bool,
-    /// The integrator and its settings.
-    pub settings: &'a Settings,
-}
-
-impl<'a> StepForceModel<'a> {
-    /// The model's motion and drag switch, with the settings.
-    pub(crate) fn of<L: PairLaw>(model: &'a Model<L>, settings: &'a Settings) -> Self {
-        Self { motion: &model.motion, drag: model.drag, settings }
-    }
-
-    /// The total and drag force of the last step on the particle in slot
-    /// `s` (`tessera_integrate::step_forces`, to the bits the step applied),
-    /// or `None` where the buffers no longer hold that step
-    /// ([`Packed::last_step_velocities`]).
-    pub(crate) fn last_step<const D: usize>(&self, packed: &Packed<D>, s: usize) -> Option<(Vector<D>, Vector<D>)> {
-        let (start, end) = packed.last_step_velocities(s)?;
-        let inputs = step_inputs(packed, self.motion, self.settings);
-        Some(match &packed.sums {
-            PairSums::Force(forces) => step_forces(&inputs, &ForcesOnly(forces), s, start, end),
-            PairSums::Full(sums) => step_forces(&inputs, &WholeSums { sums, drag: self.drag }, s, start, end),
-        })
     }
 }
 
