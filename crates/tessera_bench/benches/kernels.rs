@@ -1,5 +1,5 @@
 //! The step's kernels one by one, on the peer workloads (W1 `hertz-short`,
-//! W2 `long-attraction`) at several sizes, on one thread: what each stage
+//! W2 `long-attraction`) at several sizes: what each stage
 //! costs per particle, and how that cost grows with N as the state outgrows
 //! the caches.
 //!
@@ -19,7 +19,8 @@
 //! Run: `cargo bench -p tessera_bench --bench kernels` (criterion's
 //! throughput is in particles: its time per element is the cost per
 //! particle). `KERNEL_SIZES="10000 100000"` chooses the sizes of W1 (W2
-//! runs at those up to 1e5).
+//! runs at those up to 1e5), and `KERNEL_THREADS=2` the threads (one by
+//! default).
 
 use criterion::{
     Bencher, BenchmarkGroup, Criterion, Throughput, criterion_group, criterion_main, measurement::WallTime,
@@ -132,13 +133,28 @@ fn timed_on(b: &mut Bencher, pool: &ThreadPool, mut kernel: impl FnMut() + Send)
     });
 }
 
+/// The threads the kernels run on: `KERNEL_THREADS`, or one (as the
+/// scaling table's rows).
+fn threads() -> Result<usize, String> {
+    let Ok(threads) = std::env::var("KERNEL_THREADS") else {
+        return Ok(1);
+    };
+    match threads.parse::<usize>() {
+        Ok(t) if t >= 1 => Ok(t),
+        _ => Err(format!("KERNEL_THREADS: `{threads}` is not a thread count of at least 1")),
+    }
+}
+
 fn peer_workloads(c: &mut Criterion) {
-    // the kernels parallelise with rayon: one thread, as the scaling table's rows
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a one-thread pool");
-    let sizes = sizes().unwrap_or_else(|message| {
-        eprintln!("error: {message}");
-        std::process::exit(2)
-    });
+    let (sizes, threads) = match (sizes(), threads()) {
+        (Ok(sizes), Ok(threads)) => (sizes, threads),
+        (Err(message), _) | (_, Err(message)) => {
+            eprintln!("error: {message}");
+            std::process::exit(2)
+        }
+    };
+    // the kernels parallelise with rayon, on a pool of their own
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a pool of `threads` threads");
     for n in sizes {
         for (workload, name) in WORKLOADS {
             if workload == Workload::LongAttraction && n > W2_MAX {

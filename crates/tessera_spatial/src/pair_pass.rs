@@ -11,7 +11,16 @@
 //! value. Each task walks its particles and their rows in order, so every
 //! per-particle value receives its terms in an order fixed by the list alone.
 //! The layout (segment count and `m`) depends only on the particle count and
-//! the span, and is chosen to give each colour as many tasks as it can.
+//! the span: the fewest colours that give each colour [`ENOUGH_TASKS`]
+//! tasks, or where none does, as many tasks as it can. Each colour sweeps
+//! over all the values a pass writes, so that a large state, out of the
+//! caches, is read from memory once per colour: the fewest colours that
+//! keep the threads busy are the cheapest.
+//!
+//! On one thread the tasks run one after another, in an order that keeps
+//! each value's terms in the order of the colours (the same sums, to the
+//! bit) but runs each task soon after the tasks next to it: the values it
+//! writes are then still in the caches ([`Layout::serial_order`]).
 //!
 //! A compact blob (a 3D spheroid with long interaction ranges) can have a
 //! forward span of half its particles: no colour then has two tasks. And a
@@ -23,7 +32,7 @@
 //! The buffers cost at most `LANES / 2 + 1` values per particle; the result
 //! is again fixed by the list alone.
 
-use std::ops::Range;
+use std::{cmp::Reverse, collections::BinaryHeap, ops::Range};
 
 use rayon::prelude::*;
 
@@ -34,6 +43,11 @@ const MIN_SEGMENT: usize = 256;
 
 /// The most colours a pass is split into.
 const MAX_COLOURS: usize = 16;
+
+/// Tasks per colour that keep the threads of a workstation busy to a
+/// colour's end (rayon hands them out as threads free up): the layout of
+/// the fewest colours that gives as many is taken.
+const ENOUGH_TASKS: usize = 64;
 
 /// The fewest tasks per colour that a layout rounds down to an even count.
 const EVEN_FROM: usize = 8;
@@ -113,14 +127,23 @@ where
     if layout.tasks_per_colour() < LANES && out.len() >= LANES * MIN_BLOCK {
         return through_buffers(list.forward_span(), out, visit);
     }
+    let start = |window: &mut Window<T>, colour: usize| {
+        if colour == 0 {
+            // the first colour's windows partition the values
+            window.ahead.fill(T::default());
+        }
+        visit(window.particles.clone(), window);
+    };
+    if rayon::current_num_threads() == 1 {
+        // one thread: the same tasks in an order that gives every value its
+        // terms in the same order, with each task close to the last
+        for task in layout.serial_order() {
+            start(&mut layout.window(out, task), layout.colour(task));
+        }
+        return;
+    }
     for colour in 0..layout.colours() {
-        layout.windows(out, colour).into_par_iter().for_each(|mut window| {
-            if colour == 0 {
-                // the first colour's windows partition the values
-                window.ahead.fill(T::default());
-            }
-            visit(window.particles.clone(), &mut window);
-        });
+        layout.windows(out, colour).into_par_iter().for_each(|mut window| start(&mut window, colour));
     }
 }
 
@@ -168,11 +191,13 @@ struct Layout {
 }
 
 impl Layout {
-    /// The layout with the most tasks per colour (the fewest colours on a
-    /// tie), rounded down to an even count from [`EVEN_FROM`] tasks on:
-    /// `reach + 1` colours, a segment count that is a multiple of it, and
-    /// segments at least `span / reach` and [`MIN_SEGMENT`] long. One
-    /// segment when no layout gives a colour two tasks.
+    /// The layout of the fewest colours with [`ENOUGH_TASKS`] tasks per
+    /// colour, or where none has as many, of the most tasks per colour (the
+    /// fewest colours on a tie); tasks rounded down to an even count from
+    /// [`EVEN_FROM`] on: `reach + 1` colours, a segment count that is a
+    /// multiple of it, and segments at least `span / reach` and
+    /// [`MIN_SEGMENT`] long. One segment when no layout gives a colour two
+    /// tasks.
     fn new(n: usize, span: usize) -> Self {
         let mut best = (1, 0, 0); // (tasks per colour, segments, reach)
         for reach in 1..MAX_COLOURS {
@@ -185,6 +210,10 @@ impl Layout {
             let segments = tasks * (reach + 1);
             if tasks > best.0 {
                 best = (tasks, segments, reach);
+            }
+            if tasks >= ENOUGH_TASKS {
+                // more colours would only sweep the values more often
+                break;
             }
         }
         match best {
@@ -206,23 +235,94 @@ impl Layout {
         (self.reach + 1).min(self.segments())
     }
 
+    /// The colour of task (and segment) `task`.
+    fn colour(&self, task: usize) -> usize {
+        task % (self.reach + 1)
+    }
+
+    /// The values task `task` may write: from the start of its segment to
+    /// the end of the `reach` segments after it, and where those run past
+    /// the last particle, the first particles up to where they end.
+    fn reach_of(&self, task: usize) -> (Range<usize>, usize) {
+        let (segments, step) = (self.segments(), self.reach + 1);
+        let ahead = self.bounds[task]..self.bounds[(task + step).min(segments)];
+        let wrapped = if task + step > segments { self.bounds[task + step - segments] } else { 0 };
+        (ahead, wrapped)
+    }
+
+    /// The window of task `task` alone.
+    fn window<'a, T>(&self, out: &'a mut [T], task: usize) -> Window<'a, T> {
+        let (ahead, wrapped) = self.reach_of(task);
+        let (head, rest) = out.split_at_mut(ahead.start);
+        Window {
+            start: ahead.start,
+            ahead: &mut rest[..ahead.len()],
+            wrapped: &mut head[..wrapped],
+            particles: self.bounds[task]..self.bounds[task + 1],
+        }
+    }
+
     /// The windows of one colour: segments `colour, colour + reach + 1, ...`,
     /// each reaching `reach` segments ahead (the last ones wrap round to the
     /// first particles).
     fn windows<'a, T>(&self, out: &'a mut [T], colour: usize) -> Vec<Window<'a, T>> {
-        let (segments, step) = (self.segments(), self.reach + 1);
         let (head, mut rest) = out.split_at_mut(self.bounds[colour]);
         let mut head = Some(head);
-        let mut found = Vec::with_capacity(segments / step + 1);
-        for k in (colour..segments).step_by(step) {
-            let end = self.bounds[(k + step).min(segments)];
-            let (ahead, tail) = std::mem::take(&mut rest).split_at_mut(end - self.bounds[k]);
+        let mut found = Vec::with_capacity(self.tasks_per_colour() + 1);
+        for task in (colour..self.segments()).step_by(self.reach + 1) {
+            let (ahead, wrapped) = self.reach_of(task);
+            let (mine, tail) = std::mem::take(&mut rest).split_at_mut(ahead.len());
             rest = tail;
-            let wrapped = if k + step > segments { head.take().unwrap_or_default() } else { Default::default() };
-            let particles = self.bounds[k]..self.bounds[k + 1];
-            found.push(Window { start: self.bounds[k], ahead, wrapped, particles });
+            // one window of the colour wraps, over the segments before the colour's first
+            let wrapped = if wrapped > 0 { head.take().unwrap_or_default() } else { Default::default() };
+            found.push(Window {
+                start: ahead.start,
+                ahead: mine,
+                wrapped,
+                particles: self.bounds[task]..self.bounds[task + 1],
+            });
         }
         found
+    }
+
+    /// The tasks in an order one thread can run them in with the sums the
+    /// colours give: the tasks that write a common value (those at most
+    /// `reach` segments apart, cyclically) in the order of their colours.
+    /// Of the tasks whose turn has come, the next is the one of the least
+    /// `task + (reach + 1) * colour`: no task then waits on one more than
+    /// `reach * (reach + 1)` segments ahead, so the values a task writes
+    /// were written last a few segments before and are still in the caches,
+    /// where the colours one after another sweep all the values `reach + 1`
+    /// times.
+    fn serial_order(&self) -> Vec<usize> {
+        let (segments, step) = (self.segments(), self.reach + 1);
+        let mut then: Vec<Vec<usize>> = vec![Vec::new(); segments];
+        let mut waiting = vec![0usize; segments];
+        for task in 0..segments {
+            for gap in 1..=self.reach {
+                let other = (task + gap) % segments;
+                if other == task {
+                    continue;
+                }
+                let (first, second) =
+                    if self.colour(task) < self.colour(other) { (task, other) } else { (other, task) };
+                then[first].push(second);
+                waiting[second] += 1;
+            }
+        }
+        let turn = |task: usize| Reverse((task + step * self.colour(task), task));
+        let mut due: BinaryHeap<_> = (0..segments).filter(|&t| waiting[t] == 0).map(turn).collect();
+        let mut order = Vec::with_capacity(segments);
+        while let Some(Reverse((_, task))) = due.pop() {
+            order.push(task);
+            for &next in &then[task] {
+                waiting[next] -= 1;
+                if waiting[next] == 0 {
+                    due.push(turn(next));
+                }
+            }
+        }
+        order
     }
 }
 
@@ -231,7 +331,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn layouts_give_each_colour_the_most_tasks() {
+    fn layouts_give_each_colour_enough_tasks_or_the_most() {
         // too few particles for two tasks of a colour: one segment
         assert_eq!(Layout::new(300, 10), Layout { bounds: vec![0, 300], reach: 0 });
         // a short span: reach 1, segments of MIN_SEGMENT; 39 fit, 19 tasks a
@@ -251,6 +351,91 @@ mod tests {
             let shortest = l.bounds.windows(2).map(|w| w[1] - w[0]).min().unwrap();
             assert!(shortest * l.reach >= span && shortest >= MIN_SEGMENT, "{l:?}");
         }
+        // a large state: the fewest colours with enough tasks, not the most
+        // tasks (3600 a span, as the peer workload W1 at 1e6: reach 1 gives
+        // 277 segments of 3610, 138 tasks a colour, where reach 14 would give
+        // 259 with fifteen sweeps a pass)
+        let l = Layout::new(1_000_000, 3_600);
+        assert_eq!((l.reach, l.segments()), (1, 276));
+        // enough tasks only at reach 2: not at 1 (55), and not the most (reach 3's 82)
+        let l = Layout::new(100_000, 900);
+        assert_eq!((l.reach, l.segments() / (l.reach + 1)), (2, 74));
+    }
+
+    /// Whether `order` runs every task once and, for each value, the tasks
+    /// that write it in the order of their colours, as the colours one
+    /// after another do; and the most segments a task runs behind the
+    /// task before it in index order.
+    fn lag_of_a_colour_faithful_order(l: &Layout, order: &[usize]) -> usize {
+        let segments = l.segments();
+        let mut position = vec![usize::MAX; segments];
+        for (at, &task) in order.iter().enumerate() {
+            assert_eq!(position[task], usize::MAX, "task {task} twice in {order:?}");
+            position[task] = at;
+        }
+        assert!(position.iter().all(|&p| p != usize::MAX), "a task left out of {order:?}");
+        for value_segment in 0..segments {
+            // the writers of a segment: the reach segments before it and itself
+            let mut writers: Vec<usize> =
+                (0..=l.reach).map(|back| (value_segment + segments - back) % segments).collect();
+            writers.sort_by_key(|&t| l.colour(t));
+            writers.dedup();
+            assert!(
+                writers.windows(2).all(|w| position[w[0]] < position[w[1]]),
+                "segment {value_segment}: {writers:?}"
+            );
+        }
+        order.iter().enumerate().map(|(at, &task)| at.abs_diff(task)).max().unwrap_or(0)
+    }
+
+    #[test]
+    fn one_thread_runs_the_tasks_in_the_colours_order_for_each_value_and_close_to_index_order() {
+        for (n, span) in [(10_000, 100), (20 * MIN_SEGMENT + 5, 3 * MIN_SEGMENT), (1_000_000, 5_000), (300, 10)] {
+            let l = Layout::new(n, span);
+            let lag = lag_of_a_colour_faithful_order(&l, &l.serial_order());
+            assert!(lag <= l.reach * (l.reach + 1), "{l:?}: lag {lag}");
+        }
+        // the colours one after another lag by a share of all the segments
+        let l = Layout::new(1_000_000, 5_000);
+        let by_colour: Vec<usize> = (0..l.colours()).flat_map(|c| (c..l.segments()).step_by(l.reach + 1)).collect();
+        assert!(lag_of_a_colour_faithful_order(&l, &by_colour) >= l.segments() / (l.reach + 1) - 1);
+    }
+
+    /// The sums of a coloured pass (not through buffers) are the same bits
+    /// on one thread, where the tasks run in the serial order, and on two.
+    #[test]
+    fn a_coloured_pass_gives_the_same_bits_on_one_thread_and_on_two() {
+        use tessera_core::Vector;
+        #[derive(Clone, Default)]
+        struct Sum(f64);
+        impl Absorb for Sum {
+            fn absorb(&mut self, other: &Self) {
+                self.0 += other.0;
+            }
+        }
+        // a line of 12000 points, each in range of the 600 on either side:
+        // too few for enough tasks at any reach, the most at a reach of 3
+        let x: Vec<Vector<2>> = (0..12_000).map(|k| [k as f64 * 0.01, 0.0].into()).collect();
+        let list = VerletList::build(&x, 5.995, 0.0, |_, _| Some(5.995));
+        let layout = Layout::new(x.len(), list.forward_span());
+        assert!(layout.reach >= 2 && layout.tasks_per_colour() >= LANES, "{layout:?}");
+        let pass = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let mut sums = vec![Sum(7.0); x.len()];
+            pool.install(|| {
+                for_each_pair(&list, &mut sums, |rows, window| {
+                    for i in rows {
+                        for &j in list.forward(i) {
+                            let term = 1.0 / (1.0 + (i as f64 - j as f64).abs() + i as f64 * 1e-7);
+                            window.at(i).0 += term;
+                            window.at(j as usize).0 -= term * 0.5;
+                        }
+                    }
+                })
+            });
+            sums.iter().map(|s| s.0.to_bits()).collect::<Vec<_>>()
+        };
+        assert_eq!(pass(1), pass(2));
     }
 
     #[test]
