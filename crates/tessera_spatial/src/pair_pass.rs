@@ -406,36 +406,14 @@ mod tests {
     #[test]
     fn a_coloured_pass_gives_the_same_bits_on_one_thread_and_on_two() {
         use tessera_core::Vector;
-        #[derive(Clone, Default)]
-        struct Sum(f64);
-        impl Absorb for Sum {
-            fn absorb(&mut self, other: &Self) {
-                self.0 += other.0;
-            }
-        }
         // a line of 12000 points, each in range of the 600 on either side:
         // too few for enough tasks at any reach, the most at a reach of 3
         let x: Vec<Vector<2>> = (0..12_000).map(|k| [k as f64 * 0.01, 0.0].into()).collect();
         let list = VerletList::build(&x, 5.995, 0.0, |_, _| Some(5.995));
         let layout = Layout::new(x.len(), list.forward_span());
         assert!(layout.reach >= 2 && layout.tasks_per_colour() >= LANES, "{layout:?}");
-        let pass = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            let mut sums = vec![Sum(7.0); x.len()];
-            pool.install(|| {
-                for_each_pair(&list, &mut sums, |rows, window| {
-                    for i in rows {
-                        for &j in list.forward(i) {
-                            let term = 1.0 / (1.0 + (i as f64 - j as f64).abs() + i as f64 * 1e-7);
-                            window.at(i).0 += term;
-                            window.at(j as usize).0 -= term * 0.5;
-                        }
-                    }
-                })
-            });
-            sums.iter().map(|s| s.0.to_bits()).collect::<Vec<_>>()
-        };
-        assert_eq!(pass(1), pass(2));
+        let term = |i: usize, j: usize| 1.0 / (1.0 + i.abs_diff(j) as f64 + i as f64 * 1e-7);
+        assert_eq!(sums_on(1, &list, term), sums_on(2, &list, term));
     }
 
     #[test]
@@ -459,43 +437,51 @@ mod tests {
         assert!(count.iter().all(|&c| c as usize == x.len() - 1));
     }
 
+    /// A floating-point sum per particle, as the passes' tests add.
+    #[derive(Clone, Default)]
+    struct Sum(f64);
+
+    impl Absorb for Sum {
+        fn absorb(&mut self, other: &Self) {
+            self.0 += other.0;
+        }
+    }
+
+    /// The bits of each particle's sum of `term(i, j)` over its pairs, from
+    /// a pass on `threads` threads.
+    fn sums_on(threads: usize, list: &VerletList, term: impl Fn(usize, usize) -> f64 + Sync) -> Vec<u64> {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let mut sums = vec![Sum::default(); list.len()];
+        pool.install(|| {
+            for_each_pair(list, &mut sums, |rows, window| {
+                for i in rows {
+                    for &j in list.forward(i) {
+                        let t = term(i, j as usize);
+                        window.at(i).0 += t;
+                        window.at(j as usize).0 += t;
+                    }
+                }
+            })
+        });
+        sums.iter().map(|s| s.0.to_bits()).collect()
+    }
+
     /// A pass whose colours would hold five tasks goes through the private
     /// buffers, and its floating-point sums are the same bits on one thread
     /// and on two.
     #[test]
     fn a_pass_of_few_tasks_per_colour_goes_through_buffers_alike_on_any_thread_count() {
         use tessera_core::Vector;
-        #[derive(Clone, Default)]
-        struct Sum(f64);
-        impl Absorb for Sum {
-            fn absorb(&mut self, other: &Self) {
-                self.0 += other.0;
-            }
-        }
         // a line of 4000 points, each in range of the 399 on either side
         let x: Vec<Vector<2>> = (0..4000).map(|k| [k as f64 * 0.01, 0.0].into()).collect();
         let list = VerletList::build(&x, 3.995, 0.0, |_, _| Some(3.995));
         let layout = Layout::new(x.len(), list.forward_span());
         assert!((2..LANES).contains(&layout.tasks_per_colour()), "{layout:?}");
-        let pass = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            let mut sums = vec![Sum::default(); x.len()];
-            pool.install(|| {
-                for_each_pair(&list, &mut sums, |rows, window| {
-                    for i in rows {
-                        for &j in list.forward(i) {
-                            let term = 1.0 / (1.0 + (i as f64 - j as f64).abs());
-                            window.at(i).0 += term;
-                            window.at(j as usize).0 += term;
-                        }
-                    }
-                })
-            });
-            sums.iter().map(|s| s.0.to_bits()).collect::<Vec<_>>()
-        };
-        assert_eq!(pass(1), pass(2));
+        let term = |i: usize, j: usize| 1.0 / (1.0 + i.abs_diff(j) as f64);
+        let two = sums_on(2, &list, term);
+        assert_eq!(sums_on(1, &list, term), two);
         // and they are the sums: the middle point has 399 partners each side
-        let middle = f64::from_bits(pass(2)[2000]);
+        let middle = f64::from_bits(two[2000]);
         let expected: f64 = (1..=399).map(|g| 2.0 / (1.0 + g as f64)).sum();
         // 798 terms, each sum rounding by at most 2.2e-16 relative
         assert!((middle - expected).abs() < 798.0 * f64::EPSILON * expected, "{middle} vs {expected}");
