@@ -352,11 +352,11 @@ mod tests {
             assert!(shortest * l.reach >= span && shortest >= MIN_SEGMENT, "{l:?}");
         }
         // a large state: the fewest colours with enough tasks, not the most
-        // tasks (3600 a span, as the peer workload W1 at 1e6: reach 1 gives
-        // 277 segments of 3610, 138 tasks a colour, where reach 14 would give
-        // 259 with fifteen sweeps a pass)
-        let l = Layout::new(1_000_000, 3_600);
-        assert_eq!((l.reach, l.segments()), (1, 276));
+        // tasks (the forward span of the peer workload W1 at 1e6: reach 1
+        // gives 312 segments of 3206, 156 tasks a colour, where reach 12
+        // would give 288 tasks in thirteen sweeps over the values a pass)
+        let l = Layout::new(1_000_000, 3_190);
+        assert_eq!((l.reach, l.segments()), (1, 312));
         // enough tasks only at reach 2: not at 1 (55), and not the most (reach 3's 82)
         let l = Layout::new(100_000, 900);
         assert_eq!((l.reach, l.segments() / (l.reach + 1)), (2, 74));
