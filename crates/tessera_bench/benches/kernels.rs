@@ -42,9 +42,8 @@ const SETTLE_STEPS: u64 = 20;
 /// The largest W2 size (its pass costs about 100 times W1's).
 const W2_MAX: usize = 100_000;
 
-/// The workloads and their names in the kit (and in the bench's groups).
-const WORKLOADS: [(Workload, &str); 2] =
-    [(Workload::HertzShort, "hertz-short"), (Workload::LongAttraction, "long-attraction")];
+/// The workloads, by their names in the kit (and in the bench's groups).
+const WORKLOADS: [&str; 2] = ["hertz-short", "long-attraction"];
 
 /// The W1 sizes: `KERNEL_SIZES` (even particle counts), or 1e4, 1e5 and 1e6.
 fn sizes() -> Result<Vec<usize>, String> {
@@ -156,7 +155,8 @@ fn peer_workloads(c: &mut Criterion) {
     // the kernels parallelise with rayon, on a pool of their own
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a pool of `threads` threads");
     for n in sizes {
-        for (workload, name) in WORKLOADS {
+        for name in WORKLOADS {
+            let workload = Workload::from_name(name).expect("a name of the kit");
             if workload == Workload::LongAttraction && n > W2_MAX {
                 continue;
             }

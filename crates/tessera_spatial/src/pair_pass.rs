@@ -296,26 +296,22 @@ impl Layout {
     /// times.
     fn serial_order(&self) -> Vec<usize> {
         let (segments, step) = (self.segments(), self.reach + 1);
-        let mut then: Vec<Vec<usize>> = vec![Vec::new(); segments];
-        let mut waiting = vec![0usize; segments];
-        for task in 0..segments {
-            for gap in 1..=self.reach {
-                let other = (task + gap) % segments;
-                if other == task {
-                    continue;
-                }
-                let (first, second) =
-                    if self.colour(task) < self.colour(other) { (task, other) } else { (other, task) };
-                then[first].push(second);
-                waiting[second] += 1;
-            }
-        }
+        // the tasks sharing a value with `task`, ahead and behind (a pair
+        // twice where it is near both ways round, on both sides alike)
+        let sharing = move |task: usize| {
+            (1..=self.reach)
+                .flat_map(move |gap| [(task + gap) % segments, (task + segments - gap) % segments])
+                .filter(move |&other| other != task)
+        };
+        let mut waiting: Vec<usize> = (0..segments)
+            .map(|task| sharing(task).filter(|&other| self.colour(other) < self.colour(task)).count())
+            .collect();
         let turn = |task: usize| Reverse((task + step * self.colour(task), task));
         let mut due: BinaryHeap<_> = (0..segments).filter(|&t| waiting[t] == 0).map(turn).collect();
         let mut order = Vec::with_capacity(segments);
         while let Some(Reverse((_, task))) = due.pop() {
             order.push(task);
-            for &next in &then[task] {
+            for next in sharing(task).filter(|&other| self.colour(other) > self.colour(task)) {
                 waiting[next] -= 1;
                 if waiting[next] == 0 {
                     due.push(turn(next));
