@@ -45,7 +45,12 @@ impl PairLaw for LinearSpring {
     fn parameters(&self) -> serde_json::Value {
         serde_json::Value::Null
     }
-    fn mix(&self, i: &KindParams, j: &KindParams, _: bool) -> Result<SpringCoefficients, ParameterError> {
+    fn mix(
+        &self,
+        i: &KindParams,
+        j: &KindParams,
+        _: tessera::mechanics::Pairing,
+    ) -> Result<SpringCoefficients, ParameterError> {
         // the pair stiffness is the kinds' attraction stiffness (equal in these tests)
         Ok(SpringCoefficients { k: i.attraction_stiffness.max(j.attraction_stiffness), range: i.influence_radius })
     }

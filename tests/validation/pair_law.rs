@@ -14,7 +14,7 @@ fn coefficient(
     spec: &InteractionSpec<PaperOverride>,
 ) -> (PaperLaw, tessera::mechanics::PaperCoefficients) {
     let kinds = KindRegistry::paper();
-    let law = PaperLaw { attraction_units: units };
+    let law = PaperLaw { attraction_units: units, ..Default::default() };
     let table = InteractionTable::build(&law, &kinds, spec).unwrap();
     let c = *table.get(kinds.id(a).unwrap(), kinds.id(b).unwrap(), Relation::OtherCell).unwrap();
     (law, c)

@@ -17,7 +17,7 @@
 
 use serde::{Deserialize, Serialize};
 use tessera::core::{KindParams, KindRegistry, ParameterError, Real, Vector};
-use tessera::mechanics::{InteractionSpec, PairLaw, law::Lanes};
+use tessera::mechanics::{InteractionSpec, PairLaw, Pairing, law::Lanes};
 use tessera::prelude::{Boundary, Integrator, ParticleSpec, SimBuilder, TimeStepPolicy};
 
 /// Radius classes.
@@ -120,7 +120,7 @@ impl PairLaw for WorkloadLaw {
         serde_json::json!({"k_hertz": K_HERTZ, "k_attraction": if self.attraction { K_ATTRACTION } else { 0.0 }})
     }
 
-    fn mix(&self, _: &KindParams, _: &KindParams, _: bool) -> Result<WorkloadCoefficients, ParameterError> {
+    fn mix(&self, _: &KindParams, _: &KindParams, _: Pairing) -> Result<WorkloadCoefficients, ParameterError> {
         Ok(if self.attraction {
             WorkloadCoefficients { hertz: K_HERTZ, attraction: K_ATTRACTION, range: ATTRACTION_RANGE }
         } else {
@@ -345,7 +345,11 @@ mod tests {
     fn the_force_is_hertz_in_overlap_and_linear_beyond() {
         let law = Workload::LongAttraction.law();
         let c = law
-            .mix(&kinds().get(tessera::core::KindId(0)).clone(), &kinds().get(tessera::core::KindId(0)).clone(), true)
+            .mix(
+                &kinds().get(tessera::core::KindId(0)).clone(),
+                &kinds().get(tessera::core::KindId(0)).clone(),
+                Pairing::new(true, tessera::mechanics::Relation::SameCell),
+            )
             .unwrap();
         // delta = 0.01, R_eff = 0.07: 1000 sqrt(0.07) 0.01^1.5 repulsive
         assert!((law.force(&c, 0.01, 0.07) + 1000.0 * 0.07f64.sqrt() * 0.001).abs() < 1e-12);
@@ -363,7 +367,7 @@ mod tests {
         for workload in [Workload::HertzShort, Workload::LongAttraction] {
             let law = workload.law();
             let r0 = kinds().get(tessera::core::KindId(0)).clone();
-            let c = law.mix(&r0, &r0, true).unwrap();
+            let c = law.mix(&r0, &r0, Pairing::new(true, tessera::mechanics::Relation::SameCell)).unwrap();
             let edge = -c.range;
             let alphas = [-2.5, edge.next_down(), edge, edge.next_up(), -1.0, -1e-9, -0.0, 0.0, 1e-12, 0.013, 0.3];
             for chunk in alphas.chunks(2) {
@@ -393,7 +397,7 @@ mod tests {
         for workload in [Workload::HertzShort, Workload::LongAttraction] {
             let law = workload.law();
             let r0 = kinds().get(tessera::core::KindId(0)).clone();
-            let c = law.mix(&r0, &r0, true).unwrap();
+            let c = law.mix(&r0, &r0, Pairing::new(true, tessera::mechanics::Relation::SameCell)).unwrap();
             for alpha in [-2.5, -1.0, -1e-9, 0.0, 1e-12, 1e-3, 0.013, 0.05, 0.3] {
                 for r_star in [0.07, 0.1, 0.13] {
                     let (f, k) = law.force_and_max_stiffness(&c, alpha, r_star);

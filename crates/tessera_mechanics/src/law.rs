@@ -20,6 +20,31 @@ pub use wide::f64x4 as Lanes;
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
 use tessera_core::{KindParams, ParameterError, Real};
 
+use crate::Relation;
+
+/// What a law's mixing rules know of a pair besides the two kinds: whether
+/// they are one kind, and how the two particles relate through their cells.
+///
+/// ```
+/// use tessera_mechanics::{Relation, law::Pairing};
+/// let junction = Pairing::new(true, Relation::OtherCell);
+/// assert!(junction.same_kind && junction.relation == Relation::OtherCell);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Pairing {
+    /// The two particles are of one kind.
+    pub same_kind: bool,
+    /// Both belong to one cell, or not.
+    pub relation: Relation,
+}
+
+impl Pairing {
+    /// A pairing of two kinds in a relation.
+    pub fn new(same_kind: bool, relation: Relation) -> Self {
+        Self { same_kind, relation }
+    }
+}
+
 /// A central pair law, evaluated per ordered pair (I, J) with coefficients
 /// precomputed per pair of kinds.
 pub trait PairLaw: Clone + fmt::Debug + Send + Sync + 'static {
@@ -35,8 +60,9 @@ pub trait PairLaw: Clone + fmt::Debug + Send + Sync + 'static {
     fn parameters(&self) -> serde_json::Value;
 
     /// Coefficients for the force on a particle of kind `i` from one of kind `j`
-    /// (the mixing rules). `same_kind` is true when `i` and `j` are one kind.
-    fn mix(&self, i: &KindParams, j: &KindParams, same_kind: bool) -> Result<Self::Coefficients, ParameterError>;
+    /// (the mixing rules), for the [`Pairing`] of the two: one kind or two,
+    /// in one cell or in two.
+    fn mix(&self, i: &KindParams, j: &KindParams, pairing: Pairing) -> Result<Self::Coefficients, ParameterError>;
 
     /// Applies `o` on top of `c`; `field` is the path to report on a bad value.
     fn apply_override(&self, c: &mut Self::Coefficients, o: &Self::Override, field: &str)
@@ -81,12 +107,12 @@ pub trait PairLaw: Clone + fmt::Debug + Send + Sync + 'static {
     /// select, so that the lanes' square roots and divisions run together.
     ///
     /// ```
-    /// use tessera_mechanics::{PairLaw, PaperLaw, law::Lanes};
+    /// use tessera_mechanics::{PairLaw, PaperLaw, Relation, law::{Lanes, Pairing}};
     /// use tessera_core::KindRegistry;
     /// let kinds = KindRegistry::paper();
     /// let c_kind = kinds.get(kinds.id("C").unwrap());
     /// let law = PaperLaw::default();
-    /// let c = law.mix(c_kind, c_kind, true).unwrap();
+    /// let c = law.mix(c_kind, c_kind, Pairing::new(true, Relation::SameCell)).unwrap();
     /// let alpha = [1e-7, -1e-7, 0.0, -1.0];
     /// let r_star = 0.5 * c_kind.radius;
     /// let four = law.forces(&c, Lanes::new(alpha), Lanes::splat(r_star)).to_array();
@@ -108,12 +134,12 @@ pub trait PairLaw: Clone + fmt::Debug + Send + Sync + 'static {
     /// lane by lane.
     ///
     /// ```
-    /// use tessera_mechanics::{PairLaw, PaperLaw, law::Lanes};
+    /// use tessera_mechanics::{PairLaw, PaperLaw, Relation, law::{Lanes, Pairing}};
     /// use tessera_core::KindRegistry;
     /// let kinds = KindRegistry::paper();
     /// let c_kind = kinds.get(kinds.id("C").unwrap());
     /// let law = PaperLaw::default();
-    /// let c = law.mix(c_kind, c_kind, true).unwrap();
+    /// let c = law.mix(c_kind, c_kind, Pairing::new(true, Relation::SameCell)).unwrap();
     /// let alpha = [1e-7, -1e-7, 0.0, 0.1 * c_kind.radius];
     /// let r_star = 0.5 * c_kind.radius;
     /// let four = law.max_stiffnesses(&c, Lanes::new(alpha), Lanes::splat(r_star)).to_array();
@@ -159,15 +185,61 @@ impl AttractionUnits {
     }
 }
 
+/// Where the constant attraction F^a of eq 1 acts.
+///
+/// Eq 4's text switches "the elastic force and the attractive force" off
+/// beyond the influence radius, so F^a acts for every `alpha >= -delta`. Over
+/// the plane, that constant pull inside delta = 2 um outweighs the Hertz
+/// repulsion (`docs/units.md`, "Where F^a acts"), and a cell built from
+/// Tables 2-4 contracts. Each reading is a named option.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AttractionRange {
+    /// F^a for every pair inside the influence radius, `alpha >= -delta` (eq 4's text).
+    #[default]
+    Influence,
+    /// F^a only for pairs in contact, `alpha >= 0`; separated pairs feel the
+    /// linear branch alone.
+    Contact,
+}
+
+impl AttractionRange {
+    /// The factor on F^a for separated pairs (`-delta <= alpha < 0`).
+    fn gap_factor(self) -> Real {
+        match self {
+            Self::Influence => 1.0,
+            Self::Contact => 0.0,
+        }
+    }
+}
+
+/// Between which particles of one kind the constant attraction F^a of eq 1 acts.
+///
+/// Eq 1 gives F^a "between particles of the same type"; the paper also says
+/// that adhesion between cells "can be easily controlled by modifying the
+/// spring constant k_M^a and an influence radius delta_M", which it cannot be
+/// while F_M^a holds every junction. Each reading is a named option.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AttractionScope {
+    /// F^a between particles of one kind, in one cell or in two.
+    #[default]
+    AnyCell,
+    /// F^a between particles of one kind in one cell only; pairs across two
+    /// cells (or with a particle in no cell) adhere through the linear
+    /// branch alone (k^a and delta).
+    SameCell,
+}
+
 /// The paper's pair law, eqs 1-7.
 ///
 /// ```
 /// use tessera_core::{KindRegistry, MICROMETRE};
-/// use tessera_mechanics::{PairLaw, PaperLaw};
+/// use tessera_mechanics::{PairLaw, PaperLaw, Relation, law::Pairing};
 /// let kinds = KindRegistry::paper();
 /// let c = kinds.get(kinds.id("C").unwrap());
 /// let law = PaperLaw::default();
-/// let coeff = law.mix(c, c, true).unwrap();
+/// let coeff = law.mix(c, c, Pairing::new(true, Relation::SameCell)).unwrap();
 /// // touching particles feel only F^a
 /// assert_eq!(law.force(&coeff, 0.0, 0.125 * MICROMETRE), c.attraction_force);
 /// // beyond the influence radius, nothing
@@ -178,6 +250,12 @@ impl AttractionUnits {
 pub struct PaperLaw {
     /// The reading of the linear attraction branch.
     pub attraction_units: AttractionUnits,
+    /// Where F^a acts: the whole influence radius, or contact only.
+    #[serde(default)]
+    pub attraction_range: AttractionRange,
+    /// Between which particles of one kind F^a acts.
+    #[serde(default)]
+    pub attraction_scope: AttractionScope,
 }
 
 /// Coefficients of [`PaperLaw`] for the force on I from J.
@@ -185,6 +263,9 @@ pub struct PaperLaw {
 pub struct PaperCoefficients {
     /// F_I^a, N: I's constant attraction, only towards its own kind by default (eq 1).
     pub attraction_force: Real,
+    /// The factor on F^a for separated pairs: 1 where F^a acts in the whole
+    /// influence radius, 0 where it acts in contact only ([`AttractionRange`]).
+    gap_attraction: Real,
     /// delta_I, m: I's influence radius (eq 4).
     pub influence_radius: Real,
     /// k^a_IJ, N/m: the series spring of eq 6.
@@ -200,6 +281,17 @@ impl PaperCoefficients {
     #[inline]
     fn linear_stiffness(&self, r_star: Real) -> Real {
         self.attraction_stiffness * (self.linear_factors.0 + self.linear_factors.1 * r_star)
+    }
+
+    /// F^a as separated pairs feel it (zero where it acts in contact only), N.
+    #[inline]
+    fn gap_attraction_force(&self) -> Real {
+        self.attraction_force * self.gap_attraction
+    }
+
+    /// Where this pair's F^a acts.
+    pub fn attraction_range(&self) -> AttractionRange {
+        if self.gap_attraction == 0.0 { AttractionRange::Contact } else { AttractionRange::Influence }
     }
 }
 
@@ -224,6 +316,9 @@ pub struct PaperOverride {
     /// law's (see `docs/units.md`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub attraction_units: Option<AttractionUnits>,
+    /// Where this pair's F^a acts, in place of the law's [`AttractionRange`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attraction_range: Option<AttractionRange>,
 }
 
 /// Eq 6 (index typo fixed): the series spring `k_I k_J / (k_I + k_J)`; zero if either is zero.
@@ -264,7 +359,9 @@ impl PairLaw for PaperLaw {
         serde_json::to_value(self).unwrap_or(serde_json::Value::Null)
     }
 
-    fn mix(&self, i: &KindParams, j: &KindParams, same_kind: bool) -> Result<PaperCoefficients, ParameterError> {
+    /// Eqs 5-7, with F^a for pairs of one kind (eq 1), in one cell only under
+    /// [`AttractionScope::SameCell`].
+    fn mix(&self, i: &KindParams, j: &KindParams, pairing: Pairing) -> Result<PaperCoefficients, ParameterError> {
         let kr = hertz_stiffness(i, j);
         if !kr.is_finite() {
             return Err(ParameterError::new(
@@ -273,8 +370,11 @@ impl PairLaw for PaperLaw {
                 "a pair of two rigid kinds (infinite E) has no finite contact law",
             ));
         }
+        let attracts = pairing.same_kind
+            && (self.attraction_scope == AttractionScope::AnyCell || pairing.relation == Relation::SameCell);
         Ok(PaperCoefficients {
-            attraction_force: if same_kind { i.attraction_force } else { 0.0 },
+            attraction_force: if attracts { i.attraction_force } else { 0.0 },
+            gap_attraction: self.attraction_range.gap_factor(),
             influence_radius: i.influence_radius,
             attraction_stiffness: series_spring(i.attraction_stiffness, j.attraction_stiffness),
             repulsion_stiffness: kr,
@@ -298,6 +398,9 @@ impl PairLaw for PaperLaw {
         if let Some(units) = o.attraction_units {
             c.linear_factors = units.factors();
         }
+        if let Some(range) = o.attraction_range {
+            c.gap_attraction = range.gap_factor();
+        }
         Ok(())
     }
 
@@ -312,13 +415,14 @@ impl PairLaw for PaperLaw {
         c.linear_factors.1 != 0.0
     }
 
-    /// Eqs 1 and 4: `F^a - P(alpha)`, zero (both terms) beyond the influence radius.
+    /// Eqs 1 and 4: `F^a - P(alpha)`, zero (both terms) beyond the influence
+    /// radius; F^a only in contact under [`AttractionRange::Contact`].
     #[inline]
     fn force(&self, c: &PaperCoefficients, alpha: Real, r_star: Real) -> Real {
         if alpha < -c.influence_radius {
             0.0
         } else if alpha < 0.0 {
-            c.attraction_force - c.linear_stiffness(r_star) * alpha
+            c.gap_attraction_force() - c.linear_stiffness(r_star) * alpha
         } else {
             c.attraction_force - c.repulsion_stiffness * r_star.sqrt() * alpha * alpha.sqrt()
         }
@@ -343,7 +447,7 @@ impl PairLaw for PaperLaw {
     fn potential(&self, c: &PaperCoefficients, alpha: Real, r_star: Real) -> Real {
         let a = alpha.max(-c.influence_radius);
         if a < 0.0 {
-            -c.attraction_force * a + 0.5 * c.linear_stiffness(r_star) * a * a
+            -c.gap_attraction_force() * a + 0.5 * c.linear_stiffness(r_star) * a * a
         } else {
             -c.attraction_force * a + 0.4 * c.repulsion_stiffness * r_star.sqrt() * a * a * a.sqrt()
         }
@@ -378,9 +482,14 @@ mod tests {
 
     #[test]
     fn potential_is_minus_integral_of_force() {
-        let law = PaperLaw::default();
+        for attraction_range in [AttractionRange::Influence, AttractionRange::Contact] {
+            potential_is_minus_integral_of_force_under(PaperLaw { attraction_range, ..Default::default() });
+        }
+    }
+
+    fn potential_is_minus_integral_of_force_under(law: PaperLaw) {
         let c = kind("C");
-        let coeff = law.mix(&c, &c, true).unwrap();
+        let coeff = law.mix(&c, &c, Pairing::new(true, Relation::SameCell)).unwrap();
         let rs = 0.125 * MICROMETRE;
         for alpha in [-1.5e-6, -1e-7, 2e-8, 1e-7] {
             let h = 1e-12;
@@ -393,7 +502,7 @@ mod tests {
     #[test]
     fn mixing_two_rigid_kinds_is_an_error() {
         let p = kind("P");
-        let err = PaperLaw::default().mix(&p, &p, true).unwrap_err();
+        let err = PaperLaw::default().mix(&p, &p, Pairing::new(true, Relation::SameCell)).unwrap_err();
         assert_eq!(err.field, "interactions.P-P");
     }
 
@@ -401,9 +510,9 @@ mod tests {
     fn a_pair_may_read_its_attraction_in_other_units() {
         // M-BM of Fig 3c under the micrometre reading while the law reads SI
         // without the radius: k R* alpha / 1e-12 m = 1e-11 * 0.15e-6 * 3e-6 / 1e-12 = 4.5e-12 N
-        let law = PaperLaw { attraction_units: AttractionUnits::SiWithoutRadius };
+        let law = PaperLaw { attraction_units: AttractionUnits::SiWithoutRadius, ..Default::default() };
         let (m, bm) = (kind("M"), kind("BM"));
-        let mut coeff = law.mix(&m, &bm, false).unwrap();
+        let mut coeff = law.mix(&m, &bm, Pairing::new(false, Relation::OtherCell)).unwrap();
         coeff.influence_radius = 3e-6;
         coeff.attraction_stiffness = 1e-11;
         let r = 0.15e-6;
@@ -411,5 +520,55 @@ mod tests {
         let o = PaperOverride { attraction_units: Some(AttractionUnits::MicrometreLengths), ..Default::default() };
         law.apply_override(&mut coeff, &o, "interactions.pairs[0].overrides").unwrap();
         assert!((law.force(&coeff, -3e-6, r) - 4.5e-12).abs() < 1e-24, "{}", law.force(&coeff, -3e-6, r));
+    }
+
+    #[test]
+    fn under_contact_range_separated_pairs_feel_the_spring_alone() {
+        // C-C of Table 2 read k alpha: F^a = 5e-11 N, k_IJ = 5e-9 N/m
+        let law = PaperLaw {
+            attraction_units: AttractionUnits::SiWithoutRadius,
+            attraction_range: AttractionRange::Contact,
+            ..Default::default()
+        };
+        let c = kind("C");
+        let coeff = law.mix(&c, &c, Pairing::new(true, Relation::SameCell)).unwrap();
+        let rs = 0.125 * MICROMETRE;
+        let alpha = -MICROMETRE;
+        assert_eq!(law.force(&coeff, alpha, rs), 5e-9 * 1e-6, "k alpha alone, no F^a");
+        assert_eq!(law.force(&coeff, 0.0, rs), 5e-11, "F^a from contact on");
+        assert_eq!(law.force(&coeff, -2.1 * MICROMETRE, rs), 0.0);
+        assert_eq!(coeff.attraction_range(), AttractionRange::Contact);
+        // the potential is continuous at contact and at the cutoff
+        assert_eq!(law.potential(&coeff, 0.0, rs), 0.0);
+        let at_cut = 0.5 * 5e-9 * (2e-6f64).powi(2);
+        assert!((law.potential(&coeff, -3e-6, rs) - at_cut).abs() < 1e-12 * at_cut);
+        // the influence reading keeps F^a in the gap
+        let influence = PaperLaw { attraction_range: AttractionRange::Influence, ..law };
+        let coeff = influence.mix(&c, &c, Pairing::new(true, Relation::SameCell)).unwrap();
+        assert_eq!(influence.force(&coeff, alpha, rs), 5e-11 + 5e-9 * 1e-6);
+    }
+
+    #[test]
+    fn a_pair_may_take_its_own_attraction_range() {
+        let law = PaperLaw { attraction_range: AttractionRange::Contact, ..Default::default() };
+        let m = kind("M");
+        let mut coeff = law.mix(&m, &m, Pairing::new(true, Relation::SameCell)).unwrap();
+        let o = PaperOverride { attraction_range: Some(AttractionRange::Influence), ..Default::default() };
+        law.apply_override(&mut coeff, &o, "interactions.pairs[0].overrides").unwrap();
+        assert_eq!(coeff.attraction_range(), AttractionRange::Influence);
+        let expected = 1e-10 + 5e-9 * 0.075 * 0.1; // F^a + k R*[um] |alpha|[um]
+        assert!((law.force(&coeff, -1e-7, 0.075 * MICROMETRE) - expected).abs() < 1e-12 * expected);
+    }
+
+    #[test]
+    fn under_same_cell_scope_one_kind_in_two_cells_feels_no_constant_attraction() {
+        let law = PaperLaw { attraction_scope: AttractionScope::SameCell, ..Default::default() };
+        let m = kind("M");
+        let own = law.mix(&m, &m, Pairing::new(true, Relation::SameCell)).unwrap();
+        let junction = law.mix(&m, &m, Pairing::new(true, Relation::OtherCell)).unwrap();
+        assert_eq!((own.attraction_force, junction.attraction_force), (1e-10, 0.0));
+        assert_eq!(junction.attraction_stiffness, own.attraction_stiffness, "the spring still acts");
+        let any = PaperLaw::default().mix(&m, &m, Pairing::new(true, Relation::OtherCell)).unwrap();
+        assert_eq!(any.attraction_force, 1e-10, "today's reading: F^a across the junction");
     }
 }

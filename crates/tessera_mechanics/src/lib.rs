@@ -15,7 +15,9 @@ pub mod timestep;
 pub mod wall;
 
 pub use kernel::{ForceModel, PackedParticles, PairForce, PairSum, PairSums};
-pub use law::{AttractionUnits, PairLaw, PaperCoefficients, PaperLaw, PaperOverride};
+pub use law::{
+    AttractionRange, AttractionScope, AttractionUnits, PairLaw, Pairing, PaperCoefficients, PaperLaw, PaperOverride,
+};
 pub use table::{InteractionSpec, InteractionTable, PairSpec, Relation, RelationSelector};
 pub use timestep::{CriticalSource, CriticalStep, Dynamics};
 pub use wall::{Wall, WallReaction};

@@ -180,7 +180,7 @@ impl<L: PairLaw> InteractionTable<L> {
                     let mut coeff = match slot {
                         Some(c) => *c,
                         None => law
-                            .mix(kinds.get(i), kinds.get(j), i == j)
+                            .mix(kinds.get(i), kinds.get(j), crate::Pairing::new(i == j, relation))
                             .map_err(|e| ParameterError::new(field.clone(), e.value, e.rule))?,
                     };
                     law.apply_override(&mut coeff, &pair.overrides, &format!("{field}.overrides"))?;

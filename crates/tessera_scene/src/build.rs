@@ -5,12 +5,16 @@
 use rand::RngExt;
 use tessera_core::{CellId, KindId, KindParams, KindRegistry, Real, Vector, rng};
 use tessera_integrate::{Guard, Integrator};
-use tessera_mechanics::{AttractionUnits, InteractionSpec, PairSpec, PaperLaw, PaperOverride, RelationSelector, Wall};
+use tessera_mechanics::{
+    AttractionRange, AttractionScope, AttractionUnits, InteractionSpec, PairSpec, PaperLaw, PaperOverride,
+    RelationSelector, Wall,
+};
 use tessera_sim::{BuildError, ParticleSpec, RuleWhen, SimBuilder, TimeStep, TimeStepPolicy};
 
 use crate::{
-    AttractionUnitsName, Builder, ColourBy, Every, IntegratorName, InteractionBase, KindBase, KindEntry, LengthUnit,
-    Outputs, RelationName, RuleRegistry, Scene, SceneError, TimeStepEntry, material,
+    AttractionRangeName, AttractionScopeName, AttractionUnitsName, Builder, ColourBy, Every, IntegratorName,
+    InteractionBase, KindBase, KindEntry, LawSection, LengthUnit, Outputs, RelationName, RuleRegistry, Scene,
+    SceneError, TimeStepEntry, material,
 };
 
 /// Random-stream purpose of the lattice jitter (keyed by builder index).
@@ -393,6 +397,7 @@ fn interactions(scene: &Scene, kinds: &KindRegistry) -> Result<(InteractionSpec<
                 attraction_stiffness: check("attraction_stiffness", p.attraction_stiffness)?,
                 repulsion_stiffness: check("repulsion_stiffness", p.repulsion_stiffness)?,
                 attraction_units: p.attraction_units.map(units),
+                attraction_range: p.attraction_range.map(range),
             },
         });
     }
@@ -405,6 +410,26 @@ fn units(name: AttractionUnitsName) -> AttractionUnits {
         AttractionUnitsName::SiLiteral => AttractionUnits::SiLiteral,
         AttractionUnitsName::SiWithoutRadius => AttractionUnits::SiWithoutRadius,
         AttractionUnitsName::MicrometreLengths => AttractionUnits::MicrometreLengths,
+    }
+}
+
+/// Where F^a acts, as a scene names it.
+fn range(name: AttractionRangeName) -> AttractionRange {
+    match name {
+        AttractionRangeName::Influence => AttractionRange::Influence,
+        AttractionRangeName::Contact => AttractionRange::Contact,
+    }
+}
+
+/// The law a scene's `law` section names.
+fn law(section: &LawSection) -> PaperLaw {
+    PaperLaw {
+        attraction_units: units(section.attraction_units),
+        attraction_range: range(section.attraction_range),
+        attraction_scope: match section.attraction_scope {
+            AttractionScopeName::AnyCell => AttractionScope::AnyCell,
+            AttractionScopeName::SameCell => AttractionScope::SameCell,
+        },
     }
 }
 
@@ -480,7 +505,7 @@ pub fn prepare_with<const D: usize>(scene: &Scene, rules: &RuleRegistry<D>) -> R
     };
     positive("numerics.time_step.overlap_cap", ts.overlap_cap)?;
     positive("numerics.max_step_fraction", numerics.max_step_fraction)?;
-    let law = PaperLaw { attraction_units: units(scene.law.attraction_units) };
+    let law = law(&scene.law);
     let mut builder = SimBuilder::<D>::with_law(law, spec)
         .kinds(kinds.clone())
         .integrator(integrator)

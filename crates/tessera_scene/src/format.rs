@@ -188,6 +188,36 @@ pub struct LawSection {
     /// Reading of the linear attraction branch k R* alpha (see `docs/units.md`).
     #[serde(default)]
     pub attraction_units: AttractionUnitsName,
+    /// Where the constant attraction F^a acts: `influence` (every pair inside
+    /// delta, eq 4's text) or `contact` (overlapping pairs only).
+    #[serde(default)]
+    pub attraction_range: AttractionRangeName,
+    /// Between which particles of one kind F^a acts: `any_cell`, or
+    /// `same_cell` (pairs across two cells then adhere through k^a and delta alone).
+    #[serde(default)]
+    pub attraction_scope: AttractionScopeName,
+}
+
+/// Where the constant attraction F^a of eq 1 acts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum AttractionRangeName {
+    /// Every pair inside the influence radius (`alpha >= -delta`).
+    #[default]
+    Influence,
+    /// Pairs in contact only (`alpha >= 0`).
+    Contact,
+}
+
+/// Between which particles of one kind F^a acts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum AttractionScopeName {
+    /// One kind, in one cell or in two.
+    #[default]
+    AnyCell,
+    /// One kind in one cell only.
+    SameCell,
 }
 
 /// Reading of the linear attraction branch of eq 4.
@@ -254,6 +284,9 @@ pub struct PairEntry {
     /// Reads this pair's linear attraction in other units than `law.attraction_units`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub attraction_units: Option<AttractionUnitsName>,
+    /// Where this pair's F^a acts, in place of `law.attraction_range`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attraction_range: Option<AttractionRangeName>,
 }
 
 /// How two particles relate through their cells.
