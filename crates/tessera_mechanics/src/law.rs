@@ -258,6 +258,27 @@ pub struct PaperLaw {
     pub attraction_scope: AttractionScope,
 }
 
+impl PaperLaw {
+    /// The reading `paper2015`, chosen by the measurements of `docs/units.md`:
+    /// F^a acts only between particles in contact ([`AttractionRange::Contact`])
+    /// and only inside one cell ([`AttractionScope::SameCell`]), and the
+    /// linear branch reads `k alpha` ([`AttractionUnits::SiWithoutRadius`]).
+    /// Under it the paper's round cell keeps its area over the 18 s of a
+    /// compression; under the default reading it collapses within seconds.
+    ///
+    /// ```
+    /// use tessera_mechanics::{AttractionRange, PaperLaw};
+    /// assert_eq!(PaperLaw::paper2015().attraction_range, AttractionRange::Contact);
+    /// ```
+    pub fn paper2015() -> Self {
+        Self {
+            attraction_units: AttractionUnits::SiWithoutRadius,
+            attraction_range: AttractionRange::Contact,
+            attraction_scope: AttractionScope::SameCell,
+        }
+    }
+}
+
 /// Coefficients of [`PaperLaw`] for the force on I from J.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PaperCoefficients {

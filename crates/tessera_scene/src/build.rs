@@ -13,8 +13,8 @@ use tessera_sim::{BuildError, ParticleSpec, RuleWhen, SimBuilder, TimeStep, Time
 
 use crate::{
     AttractionRangeName, AttractionScopeName, AttractionUnitsName, Builder, ColourBy, Every, IntegratorName,
-    InteractionBase, KindBase, KindEntry, LawSection, LengthUnit, Outputs, RelationName, RuleRegistry, Scene,
-    SceneError, TimeStepEntry, material,
+    InteractionBase, KindBase, KindEntry, LawReadingName, LawSection, LengthUnit, Outputs, RelationName, RuleRegistry,
+    Scene, SceneError, TimeStepEntry, material,
 };
 
 /// Random-stream purpose of the lattice jitter (keyed by builder index).
@@ -421,15 +421,20 @@ fn range(name: AttractionRangeName) -> AttractionRange {
     }
 }
 
-/// The law a scene's `law` section names.
+/// The law a scene's `law` section names: its reading's options, replaced
+/// by those the section gives.
 fn law(section: &LawSection) -> PaperLaw {
+    let reading = match section.reading {
+        None => PaperLaw::default(),
+        Some(LawReadingName::Paper2015) => PaperLaw::paper2015(),
+    };
     PaperLaw {
-        attraction_units: units(section.attraction_units),
-        attraction_range: range(section.attraction_range),
-        attraction_scope: match section.attraction_scope {
+        attraction_units: section.attraction_units.map_or(reading.attraction_units, units),
+        attraction_range: section.attraction_range.map_or(reading.attraction_range, range),
+        attraction_scope: section.attraction_scope.map_or(reading.attraction_scope, |name| match name {
             AttractionScopeName::AnyCell => AttractionScope::AnyCell,
             AttractionScopeName::SameCell => AttractionScope::SameCell,
-        },
+        }),
     }
 }
 
@@ -1275,5 +1280,16 @@ mod tests {
         let again = particles::<2>(&paper_cell_scene(3), &kinds).unwrap();
         assert_eq!(p, again, "the same seed gives the same cell");
         assert_ne!(p, particles::<2>(&paper_cell_scene(4), &kinds).unwrap(), "another seed, another cell");
+    }
+
+    #[test]
+    fn a_named_reading_sets_the_options_a_scene_leaves_out() {
+        let section = |text: &str| serde_json::from_str::<LawSection>(text).unwrap();
+        assert_eq!(law(&section("{}")), PaperLaw::default(), "no reading: the law's defaults");
+        assert_eq!(law(&section(r#"{"reading": "paper2015"}"#)), PaperLaw::paper2015());
+        let departed = law(&section(r#"{"reading": "paper2015", "attraction_range": "influence"}"#));
+        assert_eq!(departed.attraction_range, AttractionRange::Influence, "a given option replaces the reading's");
+        assert_eq!(departed.attraction_scope, AttractionScope::SameCell, "the others stay the reading's");
+        assert!(serde_json::from_str::<LawSection>(r#"{"reading": "paper2014"}"#).is_err());
     }
 }

@@ -181,21 +181,36 @@ pub struct KindEntry {
     pub colour: Option<[u8; 3]>,
 }
 
-/// Options of the paper's pair law (eqs 1-7).
+/// Options of the paper's pair law (eqs 1-7). A named `reading` sets every
+/// option the section leaves out; without one, an option left out takes its
+/// first-listed value (`micrometre_lengths`, `influence`, `any_cell`).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LawSection {
+    /// A named reading of the paper (`paper2015`, `docs/units.md`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reading: Option<LawReadingName>,
     /// Reading of the linear attraction branch k R* alpha (see `docs/units.md`).
-    #[serde(default)]
-    pub attraction_units: AttractionUnitsName,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attraction_units: Option<AttractionUnitsName>,
     /// Where the constant attraction F^a acts: `influence` (every pair inside
     /// delta, eq 4's text) or `contact` (overlapping pairs only).
-    #[serde(default)]
-    pub attraction_range: AttractionRangeName,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attraction_range: Option<AttractionRangeName>,
     /// Between which particles of one kind F^a acts: `any_cell`, or
     /// `same_cell` (pairs across two cells then adhere through k^a and delta alone).
-    #[serde(default)]
-    pub attraction_scope: AttractionScopeName,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attraction_scope: Option<AttractionScopeName>,
+}
+
+/// A named reading of the paper's law: one value for each of the law's options.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum LawReadingName {
+    /// The reading chosen by the measurements of `docs/units.md`: F^a only in
+    /// contact and only inside one cell, the linear branch read `k alpha`
+    /// (adhesion pairs name their micrometre reading per pair).
+    Paper2015,
 }
 
 /// Where the constant attraction F^a of eq 1 acts.
