@@ -113,6 +113,13 @@ GROWTH = {"rule": "growth_division",
 FLOOR = -(RADIUS + 0.2)
 
 
+DEPARTURE = (
+    "The law departs from the paper2015 reading of docs/units.md: its cells are grown by growth_division, "
+    "whose divided particles keep the radii they grew to, and such a cell swells under paper2015 (+12% of "
+    "its area in 18 s, docs/units.md); the results on its page are of the reading named here."
+)
+
+
 def scene(figure, letter):
     k_bm, d_bm, k_m, d_m, claim = FIGURES[figure][letter]
     half = CELLS * PITCH / 2
@@ -123,6 +130,8 @@ def scene(figure, letter):
         "Table 4 round-cell values otherwise, with E_M = 1e7 Pa and delta_NM = 0.2 um as in "
         "examples/spread_cell.json. summary.json reports buckles, max_height_um and detached_cells; "
         f"written by examples/epithelium_scenes.py, see {PAGES[figure]}."
+        " "
+        + DEPARTURE
     )
     s = layer(f"epithelium_fig{figure}{letter}", description, k_bm, d_bm, k_m, d_m, CELLS)
     s["kinds"]["set"].update(SHORT_RANGE)
@@ -161,6 +170,8 @@ def fig9():
         "adhesions read with micrometre lengths; delta_C = delta_N = 0.5 um. summary.json reports "
         "height_over_width_mean; written by examples/epithelium_scenes.py, see "
         "docs/experiments/epithelium_fig9.md."
+        " "
+        + DEPARTURE
     )
     s = layer("epithelium_fig9", description, 5e-11, 2e-6, 5e-10, 0.2e-6, FIG9_CELLS)
     s["kinds"]["set"].update(SHORT_RANGE)

@@ -26,6 +26,7 @@ fn every_bundled_scene_checks() {
     for scene in &scenes {
         let report = tessera_cli::check(scene, &[], None).unwrap_or_else(|e| panic!("{}: {e}", scene.display()));
         assert!(report.contains("expected steps"), "{}: {report}", scene.display());
+        names_the_paper_reading_or_says_why_not(scene);
     }
     let tmp = tempfile::tempdir().unwrap();
     for (i, sweep) in sweeps.iter().enumerate() {
@@ -40,4 +41,17 @@ fn every_bundled_scene_checks() {
             .unwrap_or_else(|e| panic!("{}: {e}", sweep.display()));
         assert!(report.runs >= 2 && dir.join("sweep.sbatch").exists(), "{}", sweep.display());
     }
+}
+
+/// A bundled scene uses the `paper2015` reading of `docs/units.md`, or its
+/// description says why it departs from it.
+fn names_the_paper_reading_or_says_why_not(scene: &Path) {
+    let text: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(scene).unwrap()).unwrap();
+    let reading = text["law"]["reading"].as_str();
+    let description = text["description"].as_str().unwrap_or("");
+    assert!(
+        reading == Some("paper2015") || description.contains("departs from the paper2015 reading"),
+        "{}: names neither the paper2015 reading nor why it departs from it",
+        scene.display()
+    );
 }

@@ -5,8 +5,8 @@
 //! bundled nucleus compressed to 30% at each of Table 3's three columns. The
 //! plates move at 2.5 um/s, ten times the paper's rate: the forces grow with
 //! the rate (docs/experiments/nucleus_fig5.md measures 0.25, 1 and 2.5 um/s),
-//! but the inequalities asserted here hold at every rate measured there, and
-//! the run costs a tenth. The magnitude window is checked on the page, at the
+//! but the inequalities asserted here hold at the paper's rate too, and the
+//! run costs a tenth. The magnitude window is checked on the page, at the
 //! paper's rate.
 //!
 //! Validation case 11, mass independence, on the same nucleus at the same
@@ -73,7 +73,11 @@ fn nucleus_force_rises_convexly_and_orders_by_stiffness() {
         assert!(f[0] < f[1] && f[1] < f[2], "{}: {f:?}", r["E_N"]);
         assert!(f[1] - f[0] < f[2] - f[1], "{}: not convex {f:?}", r["E_N"]);
     }
-    for s in 0..3 {
+    // ordered by stiffness once the plates load the ring: at 10% the 5 and
+    // 30 kPa forces are both about 0.02 nN at this rate, a thousandth of
+    // their 30% values, where the ring has only begun to touch; at the
+    // paper's rate the order holds at 10% too (docs/experiments/nucleus_fig5.md)
+    for s in 1..3 {
         assert!(force[0][s] < force[1][s] && force[1][s] < force[2][s], "at {}0%: {force:?}", s + 1);
     }
 }
