@@ -10,6 +10,14 @@
 //! particles exceeds (1 + `max_membrane_strain`) x their diameter (the cell's
 //! `membrane_strain` aggregate, sensed through `Sensing::cell`).
 //!
+//! With `end_at_kind_radius`, a particle that has stopped growing (its cell's
+//! target count reached, or its membrane stretched) returns to its kind's
+//! radius at the growth rate, so that a grown cell ends with Table 2's
+//! "average radius" instead of the radii its particles had grown to when
+//! division stopped: up to sqrt 2 R, a disc area 1.3 times the room of the
+//! paper's 726 cytoplasm particles, under which a cell swells
+//! (`docs/units.md`, "The reading paper2015").
+//!
 //! Scene use:
 //!
 //! ```json
@@ -62,6 +70,10 @@ pub struct Params {
     /// dividing at (its growth stops too); kinds not listed have no cap.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub targets: BTreeMap<String, usize>,
+    /// Whether a particle that has stopped growing returns to its kind's
+    /// radius, at the growth rate (default false: it keeps the radius it grew to).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub end_at_kind_radius: bool,
 }
 
 fn default_kinds() -> Vec<String> {
@@ -93,6 +105,8 @@ pub struct GrowthDivision {
     pub every: u64,
     /// Per kind, the count per cell at which growth and division stop.
     pub targets: BTreeMap<KindId, usize>,
+    /// Whether stopped particles return to their kind's radius.
+    pub end_at_kind_radius: bool,
 }
 
 impl GrowthDivision {
@@ -145,6 +159,7 @@ impl GrowthDivision {
             max_membrane_strain: params.max_membrane_strain,
             every: every.max(1),
             targets,
+            end_at_kind_radius: params.end_at_kind_radius,
         })
     }
 }
@@ -202,11 +217,12 @@ pub fn grow_and_divide<const D: usize>(
     visit.sort_by_key(|(p, ..)| p.0);
     for (p, k, x, r, c) in visit {
         let Some(&base) = rule.growing.get(&k.0) else { continue };
-        if c.is_some_and(|c| stopped.0.contains(&c.0.0)) {
-            continue;
-        }
         let key = (c.map(|c| c.0.0), k.0);
-        if rule.targets.get(&k.0).is_some_and(|&t| count.get(&key).copied().unwrap_or(0) >= t) {
+        let stretched = c.is_some_and(|c| stopped.0.contains(&c.0.0));
+        if stretched || rule.targets.get(&k.0).is_some_and(|&t| count.get(&key).copied().unwrap_or(0) >= t) {
+            if rule.end_at_kind_radius && r.0 > base {
+                edits.set_radius(p.0, (r.0 - growth).max(base));
+            }
             continue;
         }
         let grown = r.0 + growth;
@@ -366,5 +382,27 @@ mod tests {
         assert_eq!(e.path, "rules[0].params.division_ratio");
         let params = p(r#"{"rate": 1, "kinds": ["Q"]}"#).unwrap();
         assert_eq!(GrowthDivision::new(&params, "r", &kinds, 1).unwrap_err().path, "r.kinds[0]");
+    }
+
+    #[test]
+    fn stopped_particles_return_to_their_kinds_radius_when_asked() {
+        // as a_target_count_stops_division: 2 and 3 stop at R + 1e-7 m (step 10);
+        // asked to, they shrink by 1e-8 m a step from step 11 and reach R at step 20
+        for (end_at_kind_radius, expected) in [(false, 0.25e-6 + 1e-7), (true, 0.25e-6)] {
+            let kinds = KindRegistry::paper();
+            let c = kinds.id("C").unwrap();
+            let mut b = SimBuilder::<2>::new().threads(1).time_step(TimeStepPolicy::fixed(1e-6));
+            for i in 0..4 {
+                b.add_particle(ParticleSpec::new(c, Vector::<2>::new(5e-6 * i as f64, 0.0)).in_cell(CellId(1)));
+            }
+            let mut params: Params = serde_json::from_str(r#"{"rate": 1e-2, "targets": {"C": 6}}"#).unwrap();
+            params.end_at_kind_radius = end_at_kind_radius;
+            install(&mut b, &params, "p", RuleWhen::default(), &kinds).unwrap();
+            let mut sim = b.build().unwrap();
+            sim.run_steps(40).unwrap();
+            for q in sim.particles().iter().filter(|q| matches!(q.id.0, 2 | 3)) {
+                assert!((q.radius - expected).abs() < 1e-18, "{end_at_kind_radius}: particle {}: {}", q.id.0, q.radius);
+            }
+        }
     }
 }
