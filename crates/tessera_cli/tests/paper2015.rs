@@ -1,8 +1,10 @@
 //! The paper's round cell under the `paper2015` reading (`docs/units.md`),
 //! over the paper's own time scale: the 18 s that its compression at
-//! 0.25 um/s to 30% strain lasts.
+//! 0.25 um/s to 30% strain lasts. The cell is built whole
+//! (`examples/round_cell_compression_fig8.json`) or grown
+//! (`examples/round_cell.json`).
 //!
-//! Both runs use masses x10 after a 0.2 s settling at the scene's masses.
+//! Every run uses masses x10 after its first 0.2 s at the scene's masses.
 //! The reduction is sound here because it changes the plate force by far
 //! less than these tests allow: the same compression at the scene's masses
 //! gives eq 13 forces within 1.1% of x10's at 10, 20 and 30%, the same
@@ -14,9 +16,9 @@ use std::{path::Path, sync::atomic::AtomicBool};
 
 use tessera_cli::{RunOptions, run};
 
-/// Runs the bundled Fig 8 scene with `sets`, on two threads, into `out`.
-fn run_fig8(out: &Path, sets: &[&str]) -> serde_json::Value {
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/round_cell_compression_fig8.json");
+/// Runs the bundled scene `name` with `sets`, on two threads, into `out`.
+fn run_example(name: &str, out: &Path, sets: &[&str]) -> serde_json::Value {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(name);
     let mut all = vec!["outputs.frames=null", "outputs.checkpoint=null", r#"outputs.images={}"#];
     all.extend_from_slice(sets);
     let options = RunOptions {
@@ -47,10 +49,25 @@ fn cell_rows(out: &Path) -> Vec<(f64, f64, f64)> {
         .collect()
 }
 
+/// Asserts that the cell of a run keeps its area within 3% of its value at
+/// `from` s, and every particle inside its membranes, to 18 s after it.
+fn keeps_its_area(out: &Path, from: f64) {
+    let rows = cell_rows(out);
+    let (_, start, _) = rows.iter().copied().find(|r| r.0 >= from - 1e-6).unwrap();
+    assert!(rows.last().unwrap().0 >= from + 18.0 - 1e-6, "ran to {} s", rows.last().unwrap().0);
+    for (t, area, seepage) in rows {
+        assert!((area - start).abs() <= 0.03 * start, "t = {t} s: area {area:e} m^2 against {start:e}");
+        assert_eq!(seepage, 0.0, "t = {t} s: a particle outside its membrane");
+    }
+}
+
 #[test]
 fn the_papers_round_cell_keeps_its_area_for_eighteen_seconds() {
+    // 3%: the bound asked of a reading; the built cell keeps 0.5%
+    // (176.7 -> 175.9 um^2), where the default reading loses 97% of it
     let tmp = tempfile::tempdir().unwrap();
-    let summary = run_fig8(
+    let summary = run_example(
+        "round_cell_compression_fig8.json",
         tmp.path(),
         &[
             r#"protocol=[{"name":"relax","stop":{"time":0.2}},{"name":"hold","mass_scale":10,"stop":{"time":18.0}}]"#,
@@ -58,22 +75,29 @@ fn the_papers_round_cell_keeps_its_area_for_eighteen_seconds() {
         ],
     );
     assert_eq!(summary["status"], "done");
-    let rows = cell_rows(tmp.path());
-    let (_, start, _) = rows.iter().copied().find(|r| r.0 >= 0.2).unwrap();
-    assert!(rows.last().unwrap().0 >= 18.2 - 1e-6, "ran to {} s", rows.last().unwrap().0);
-    for (t, area, seepage) in rows {
-        // 3%: the issue's bound; the run keeps 0.5% (176.7 -> 175.9 um^2),
-        // where the default reading loses 97% of the area in the same time
-        assert!((area - start).abs() <= 0.03 * start, "t = {t} s: area {area:e} m^2 against {start:e}");
-        assert_eq!(seepage, 0.0, "t = {t} s: a particle outside its membrane");
-    }
+    keeps_its_area(tmp.path(), 0.2);
+}
+
+#[test]
+fn the_grown_round_cell_keeps_its_area_for_eighteen_seconds() {
+    // grown to the paper's counts, its particles back at their kind's
+    // radius: +2.0% in 18 s (176.7 -> 180.3 um^2); without returning to it
+    // the same cell swells by 12% (docs/units.md)
+    let tmp = tempfile::tempdir().unwrap();
+    let summary = run_example(
+        "round_cell.json",
+        tmp.path(),
+        &[r#"protocol[1]={"name":"relax","mass_scale":10,"stop":{"time":18.0}}"#, r#"outputs.frames={"time":1.0}"#],
+    );
+    assert_eq!(summary["status"], "done");
+    keeps_its_area(tmp.path(), 0.2);
 }
 
 #[test]
 fn the_papers_round_cell_compressed_at_the_papers_rate_stays_between_the_plates() {
     let tmp = tempfile::tempdir().unwrap();
-    let summary =
-        run_fig8(tmp.path(), &["protocol[1].mass_scale=10", "protocol[2].mass_scale=10", "protocol[3].mass_scale=10"]);
+    let masses = ["protocol[1].mass_scale=10", "protocol[2].mass_scale=10", "protocol[3].mass_scale=10"];
+    let summary = run_example("round_cell_compression_fig8.json", tmp.path(), &masses);
     assert_eq!(summary["status"], "done");
     let phase = |name: &str| {
         summary["phases"].as_array().unwrap().iter().find(|p| p["name"] == name).unwrap()["metrics"].clone()
