@@ -438,6 +438,15 @@ fn law(section: &LawSection) -> PaperLaw {
     }
 }
 
+/// Whether a wall whose scene leaves `drag` out counts in eq 11's
+/// neighbours: yes, except for a basement membrane under `paper2015`, where
+/// the paper's cells "adhere to the basement membrane with a relatively weak
+/// (lateral) force" that eq 11's drag against a still wall would exceed some
+/// 180 times (`docs/units.md`).
+fn wall_drag_default(law: &LawSection, kind: &str) -> bool {
+    !(law.reading == Some(LawReadingName::Paper2015) && kind == "BM")
+}
+
 /// Maps an engine error's field to the scene field it comes from.
 fn engine_error(e: BuildError, pair_base: usize) -> SceneError {
     match e {
@@ -608,7 +617,7 @@ pub fn prepare_with<const D: usize>(scene: &Scene, rules: &RuleRegistry<D>) -> R
             normal: normal.normalize(),
             origin: point,
             velocity,
-            drag: w.drag,
+            drag: w.drag.unwrap_or_else(|| wall_drag_default(&scene.law, &w.kind)),
         });
         wall_names.push(w.name.clone());
     }
@@ -1291,5 +1300,13 @@ mod tests {
         assert_eq!(departed.attraction_range, AttractionRange::Influence, "a given option replaces the reading's");
         assert_eq!(departed.attraction_scope, AttractionScope::SameCell, "the others stay the reading's");
         assert!(serde_json::from_str::<LawSection>(r#"{"reading": "paper2014"}"#).is_err());
+    }
+
+    #[test]
+    fn under_paper2015_a_basement_membrane_is_no_drag_neighbour_unless_a_scene_says_so() {
+        let reading = serde_json::from_str::<LawSection>(r#"{"reading": "paper2015"}"#).unwrap();
+        assert!(!wall_drag_default(&reading, "BM"));
+        assert!(wall_drag_default(&reading, "P"), "a plate stays a drag neighbour");
+        assert!(wall_drag_default(&LawSection::default(), "BM"), "without the reading every wall is one");
     }
 }

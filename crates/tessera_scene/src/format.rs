@@ -209,7 +209,9 @@ pub struct LawSection {
 pub enum LawReadingName {
     /// The reading chosen by the measurements of `docs/units.md`: F^a only in
     /// contact and only inside one cell, the linear branch read `k alpha`
-    /// (adhesion pairs name their micrometre reading per pair).
+    /// (adhesion pairs name their micrometre reading per pair), and a
+    /// basement-membrane wall outside eq 11's drag neighbours unless its
+    /// `drag` says otherwise.
     Paper2015,
 }
 
@@ -549,8 +551,10 @@ pub struct WallEntry {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub velocity: Option<Vec<f64>>,
     /// Whether the wall counts as a neighbour in the relative drag of eq 11.
-    #[serde(default = "yes")]
-    pub drag: bool,
+    /// Left out: yes, except for a basement membrane (kind `BM`) under the
+    /// `paper2015` reading (`docs/units.md`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drag: Option<bool>,
 }
 
 fn plate() -> String {
