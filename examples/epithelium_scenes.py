@@ -113,6 +113,15 @@ GROWTH = {"rule": "growth_division",
 FLOOR = -(RADIUS + 0.2)
 
 
+# the figures whose scenes use the paper2015 reading (docs/units.md), with
+# their grown particles returned to the kind's radius, as examples/round_cell.json
+UNDER_PAPER2015 = {"10"}
+GROWN_TO_KIND_RADIUS = {**GROWTH, "params": {**GROWTH["params"], "end_at_kind_radius": True}}
+PAPER2015 = (
+    "The law is the paper2015 reading (F^a only in contact and inside one cell, k alpha; the basement "
+    "membrane outside eq 11's drag neighbours; docs/units.md), and each grown particle returns to its "
+    "kind's radius (end_at_kind_radius)."
+)
 DEPARTURE = (
     "The law departs from the paper2015 reading of docs/units.md: its cells are grown by growth_division, "
     "whose divided particles keep the radii they grew to, and such a cell swells under paper2015 (+12% of "
@@ -131,15 +140,17 @@ def scene(figure, letter):
         "examples/spread_cell.json. summary.json reports buckles, max_height_um and detached_cells; "
         f"written by examples/epithelium_scenes.py, see {PAGES[figure]}."
         " "
-        + DEPARTURE
+        + (PAPER2015 if figure in UNDER_PAPER2015 else DEPARTURE)
     )
     s = layer(f"epithelium_fig{figure}{letter}", description, k_bm, d_bm, k_m, d_m, CELLS)
     s["kinds"]["set"].update(SHORT_RANGE)
+    if figure in UNDER_PAPER2015:
+        s["law"] = {"reading": "paper2015"}
     s["walls"] += [
         {"name": "left", "normal": [1, 0], "point": [-half, 0]},
         {"name": "right", "normal": [-1, 0], "point": [half, 0]},
     ]
-    s["rules"] = [GROWTH]
+    s["rules"] = [GROWN_TO_KIND_RADIUS if figure in UNDER_PAPER2015 else GROWTH]
     s["protocol"] = [
         {"name": "grow", "stop": {"time": 0.2}},
         {"name": "settle", "stop": {"time": 0.3}},
