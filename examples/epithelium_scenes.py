@@ -123,9 +123,9 @@ PAPER2015 = (
     "kind's radius (end_at_kind_radius)."
 )
 DEPARTURE = (
-    "The law departs from the paper2015 reading of docs/units.md: its cells are grown by growth_division, "
-    "whose divided particles keep the radii they grew to, and such a cell swells under paper2015 (+12% of "
-    "its area in 18 s, docs/units.md); the results on its page are of the reading named here."
+    "The law departs from the paper2015 reading of docs/units.md: its results are of the reading named "
+    "here, and it is not yet rerun under paper2015 (with growth_division's end_at_kind_radius, without "
+    "which a grown cell swells under it: +12% of its area in 18 s, docs/units.md)."
 )
 
 
