@@ -49,12 +49,19 @@ fn cell_rows(out: &Path) -> Vec<(f64, f64, f64)> {
         .collect()
 }
 
-/// Asserts that the cell of a run keeps its area within 3% of its value at
-/// `from` s, and every particle inside its membranes, to 18 s after it.
-fn keeps_its_area(out: &Path, from: f64) {
-    let rows = cell_rows(out);
-    let (_, start, _) = rows.iter().copied().find(|r| r.0 >= from - 1e-6).unwrap();
-    assert!(rows.last().unwrap().0 >= from + 18.0 - 1e-6, "ran to {} s", rows.last().unwrap().0);
+/// Runs the bundled scene `name` with `sets`, which hold its cell from 0.2 s
+/// for 18 s with frames every second, and asserts that the cell keeps its
+/// area within 3% of its value at 0.2 s and every particle inside its
+/// membranes at every frame.
+fn holds_for_eighteen_seconds(name: &str, sets: &[&str]) {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut all = sets.to_vec();
+    all.push(r#"outputs.frames={"time":1.0}"#);
+    let summary = run_example(name, tmp.path(), &all);
+    assert_eq!(summary["status"], "done");
+    let rows = cell_rows(tmp.path());
+    let (_, start, _) = rows.iter().copied().find(|r| r.0 >= 0.2 - 1e-6).unwrap();
+    assert!(rows.last().unwrap().0 >= 18.2 - 1e-6, "ran to {} s", rows.last().unwrap().0);
     for (t, area, seepage) in rows {
         assert!((area - start).abs() <= 0.03 * start, "t = {t} s: area {area:e} m^2 against {start:e}");
         assert_eq!(seepage, 0.0, "t = {t} s: a particle outside its membrane");
@@ -65,17 +72,10 @@ fn keeps_its_area(out: &Path, from: f64) {
 fn the_papers_round_cell_keeps_its_area_for_eighteen_seconds() {
     // 3%: the bound asked of a reading; the built cell keeps 0.5%
     // (176.7 -> 175.9 um^2), where the default reading loses 97% of it
-    let tmp = tempfile::tempdir().unwrap();
-    let summary = run_example(
+    holds_for_eighteen_seconds(
         "round_cell_compression_fig8.json",
-        tmp.path(),
-        &[
-            r#"protocol=[{"name":"relax","stop":{"time":0.2}},{"name":"hold","mass_scale":10,"stop":{"time":18.0}}]"#,
-            r#"outputs.frames={"time":1.0}"#,
-        ],
+        &[r#"protocol=[{"name":"relax","stop":{"time":0.2}},{"name":"hold","mass_scale":10,"stop":{"time":18.0}}]"#],
     );
-    assert_eq!(summary["status"], "done");
-    keeps_its_area(tmp.path(), 0.2);
 }
 
 #[test]
@@ -83,14 +83,10 @@ fn the_grown_round_cell_keeps_its_area_for_eighteen_seconds() {
     // grown to the paper's counts, its particles back at their kind's
     // radius: +2.0% in 18 s (176.7 -> 180.3 um^2); without returning to it
     // the same cell swells by 12% (docs/units.md)
-    let tmp = tempfile::tempdir().unwrap();
-    let summary = run_example(
+    holds_for_eighteen_seconds(
         "round_cell.json",
-        tmp.path(),
-        &[r#"protocol[1]={"name":"relax","mass_scale":10,"stop":{"time":18.0}}"#, r#"outputs.frames={"time":1.0}"#],
+        &[r#"protocol[1]={"name":"relax","mass_scale":10,"stop":{"time":18.0}}"#],
     );
-    assert_eq!(summary["status"], "done");
-    keeps_its_area(tmp.path(), 0.2);
 }
 
 #[test]

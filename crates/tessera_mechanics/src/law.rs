@@ -190,7 +190,7 @@ impl AttractionUnits {
 /// Eq 4's text switches "the elastic force and the attractive force" off
 /// beyond the influence radius, so F^a acts for every `alpha >= -delta`. Over
 /// the plane, that constant pull inside delta = 2 um outweighs the Hertz
-/// repulsion (`docs/units.md`, "Where F^a acts"), and a cell built from
+/// repulsion (`docs/units.md`, "The reading `paper2015`"), and a cell built from
 /// Tables 2-4 contracts. Each reading is a named option.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

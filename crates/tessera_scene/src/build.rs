@@ -421,6 +421,14 @@ fn range(name: AttractionRangeName) -> AttractionRange {
     }
 }
 
+/// Between which particles F^a acts, as a scene names it.
+fn scope(name: AttractionScopeName) -> AttractionScope {
+    match name {
+        AttractionScopeName::AnyCell => AttractionScope::AnyCell,
+        AttractionScopeName::SameCell => AttractionScope::SameCell,
+    }
+}
+
 /// The law a scene's `law` section names: its reading's options, replaced
 /// by those the section gives.
 fn law(section: &LawSection) -> PaperLaw {
@@ -431,10 +439,7 @@ fn law(section: &LawSection) -> PaperLaw {
     PaperLaw {
         attraction_units: section.attraction_units.map_or(reading.attraction_units, units),
         attraction_range: section.attraction_range.map_or(reading.attraction_range, range),
-        attraction_scope: section.attraction_scope.map_or(reading.attraction_scope, |name| match name {
-            AttractionScopeName::AnyCell => AttractionScope::AnyCell,
-            AttractionScopeName::SameCell => AttractionScope::SameCell,
-        }),
+        attraction_scope: section.attraction_scope.map_or(reading.attraction_scope, scope),
     }
 }
 
