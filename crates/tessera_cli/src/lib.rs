@@ -14,6 +14,7 @@ mod registry;
 mod render;
 mod run;
 mod scene_io;
+mod shell;
 mod sweep;
 
 pub use bench::{BenchOptions, BenchReport, bench};

@@ -26,13 +26,16 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scene into a run directory.
+    /// Run a scene into a run directory, or continue one (`--resume DIR`).
     Run {
-        /// The scene file (JSON).
-        scene: PathBuf,
-        /// The run directory (new or empty, or the one given to --resume).
-        #[arg(long)]
-        out: PathBuf,
+        /// The scene file (JSON); a resume may leave it out and continue the
+        /// run directory's own scene.
+        #[arg(required_unless_present = "resume")]
+        scene: Option<PathBuf>,
+        /// The run directory (new or empty; with --resume, the one resumed
+        /// unless given).
+        #[arg(long, required_unless_present = "resume")]
+        out: Option<PathBuf>,
         /// Worker threads (0: one per core). Results do not depend on it.
         #[arg(long, default_value_t = 0)]
         threads: usize,
@@ -136,11 +139,11 @@ impl From<Colour> for ColourBy {
 fn execute(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Run { scene, out, threads, seed, sets, resume } => {
-            let interrupt = Arc::new(AtomicBool::new(false));
-            let flag = interrupt.clone();
-            // a second Ctrl-C while the checkpoint is written is ignored
-            let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+            let interrupt = interrupt_flag();
             let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
+            let Some(out) = out.or_else(|| resume.clone()) else {
+                return Err(CliError::BadInput("--out: the run directory is needed".into()));
+            };
             let options = RunOptions { scene, out: out.clone(), threads, seed, sets, resume, progress };
             let report = tessera_cli::run(&options, &interrupt)?;
             eprintln!("done: {} steps, {:.4e} s simulated; results in {}", report.steps, report.time, out.display());
@@ -153,9 +156,7 @@ fn execute(cli: Cli) -> Result<(), CliError> {
                 (_, _, Some(d)) => tessera_cli::SweepMode::Collect(d),
                 _ => return Err(CliError::BadInput("one of --out, --plan or --collect is needed".into())),
             };
-            let interrupt = Arc::new(AtomicBool::new(false));
-            let flag = interrupt.clone();
-            let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+            let interrupt = interrupt_flag();
             let report = tessera_cli::sweep(&tessera_cli::SweepOptions { sweep, mode, jobs, threads }, &interrupt)?;
             if report.done > 0 || report.runs == 0 {
                 eprintln!(
@@ -177,6 +178,19 @@ fn execute(cli: Cli) -> Result<(), CliError> {
             to_stdout(&format!("{}\n", serde_json::to_string_pretty(&tessera_scene::schema()).unwrap_or_default()))
         }
     }
+}
+
+/// A flag raised by Ctrl-C (SIGINT), SIGTERM (what Slurm sends at a time
+/// limit) or SIGHUP (a closed terminal): the run then stops at the end of
+/// its step, writes a checkpoint and its summary (`status: interrupted`),
+/// and exits 1. A second signal while the checkpoint is written is ignored.
+fn interrupt_flag() -> Arc<AtomicBool> {
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let flag = interrupt.clone();
+    if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)) {
+        tracing::warn!("signals will end the run without a checkpoint: {e}");
+    }
+    interrupt
 }
 
 /// Writes a command's report to standard output. A reader that stops early

@@ -157,7 +157,7 @@ fn first_steps_of(name: &str, phases: usize, extra: &[&str]) -> serde_json::Valu
     sets.extend((1..phases).map(|i| format!("protocol[{i}].stop={{\"steps\":1}}")));
     sets.extend(extra.iter().map(|s| s.to_string()));
     let options = tessera_cli::RunOptions {
-        scene: example(name),
+        scene: Some(example(name)),
         out: out.clone(),
         threads: 0,
         seed: None,

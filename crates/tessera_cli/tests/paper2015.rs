@@ -22,7 +22,7 @@ fn run_example(name: &str, out: &Path, sets: &[&str]) -> serde_json::Value {
     let mut all = vec!["outputs.frames=null", "outputs.checkpoint=null", r#"outputs.images={}"#];
     all.extend_from_slice(sets);
     let options = RunOptions {
-        scene,
+        scene: Some(scene),
         out: out.to_path_buf(),
         threads: 2,
         seed: None,

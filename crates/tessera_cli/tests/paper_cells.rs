@@ -12,7 +12,7 @@ use tessera_cli::{RunOptions, run};
 fn run_example(name: &str, out: &Path, threads: usize) {
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(name);
     let options = RunOptions {
-        scene,
+        scene: Some(scene),
         out: out.to_path_buf(),
         threads,
         seed: None,

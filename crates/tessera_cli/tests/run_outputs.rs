@@ -17,7 +17,7 @@ use common::{SMALL_SCENE, write_scene};
 
 fn options(scene: &Path, out: &Path) -> RunOptions {
     RunOptions {
-        scene: scene.to_path_buf(),
+        scene: Some(scene.to_path_buf()),
         out: out.to_path_buf(),
         threads: 2,
         seed: None,

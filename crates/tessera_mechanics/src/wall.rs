@@ -43,7 +43,8 @@ pub struct Wall<const D: usize> {
 }
 
 /// A wall's reaction force, split into its contact and drag parts, N.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct WallReaction<const D: usize> {
     /// Minus the sum of the pair-law forces on the particles.
     pub contact: Vector<D>,

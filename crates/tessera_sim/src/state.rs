@@ -5,25 +5,34 @@
 //! (it fixes the order in which each particle sums its neighbours) and the state
 //! the neighbour list was last built from (it fixes when the list is rebuilt
 //! next). Both are saved; the list itself is rebuilt on restore from the recorded
-//! positions, which reproduces it exactly.
+//! positions, which reproduces it exactly. The forces of the last step (each
+//! particle's total and contact force, each wall's reaction) are saved too, so
+//! that what a run measures right after a restore, before it steps, is what it
+//! measured before the save.
+//!
+//! A saved state is checked before it replaces anything ([`SimState::check`]):
+//! every value finite and in range, ids unique, and the walls, kinds and rules
+//! those of the simulation it is restored into.
 
 use std::collections::BTreeMap;
 
 use bevy_ecs::{entity::Entity, resource::Resource, world::World};
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
-use tessera_core::{CellId, KindId, PackSlot, Particle, ParticleId, Real, Vector};
-use tessera_mechanics::{PairLaw, Wall};
+use tessera_core::{CellId, ContactForce, Force, KindId, PackSlot, Particle, ParticleId, Real, Vector};
+use tessera_mechanics::{PairLaw, Wall, WallReaction};
 
 use crate::{
     builder::ParticleSpec,
     resources::{Clock, Model, Neighbourhood, Packed, Settings, WallSet},
     sim::Sim,
+    stages::StepForceModel,
     structure::{NextParticleId, spawn_particle},
     systems::build_list,
 };
 
 /// One particle in a saved state, in packed slot order.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SavedParticle<const D: usize> {
     /// Stable id.
     pub id: u64,
@@ -41,11 +50,17 @@ pub struct SavedParticle<const D: usize> {
     pub listed_position: Vector<D>,
     /// Radius at the last neighbour-list build, m.
     pub listed_radius: Real,
+    /// Total force of the last step, N (the `Force` component).
+    pub force: Vector<D>,
+    /// Contact-force magnitude of the last step, N (the `ContactForce`
+    /// component; 0 where it is not tracked).
+    pub contact_force: Real,
 }
 
 /// Everything that evolves during a run (the model and settings come from the
 /// scene and are rebuilt from it).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SimState<const D: usize> {
     /// Steps taken and simulated time.
     pub step: u64,
@@ -69,6 +84,8 @@ pub struct SimState<const D: usize> {
     pub next_id: u64,
     /// The walls, with their current motion.
     pub walls: Vec<Wall<D>>,
+    /// Each wall's reaction at the last force evaluation.
+    pub wall_reactions: Vec<WallReaction<D>>,
     /// The particles, in packed slot order.
     pub particles: Vec<SavedParticle<D>>,
     /// The rules' state (agent state kept in resources), by the name each rule
@@ -142,6 +159,122 @@ pub enum RestoreError {
         /// Walls in the simulation.
         scene: usize,
     },
+    /// A value of the state is out of range, or disagrees with the simulation.
+    #[error("{field}: {message}")]
+    Invalid {
+        /// Where in the state, e.g. `particles[3].radius`.
+        field: String,
+        /// What is wrong, with the value.
+        message: String,
+    },
+}
+
+fn invalid(field: impl Into<String>, message: impl Into<String>) -> RestoreError {
+    RestoreError::Invalid { field: field.into(), message: message.into() }
+}
+
+fn finite_vector<const D: usize>(field: &str, v: &Vector<D>) -> Result<(), RestoreError> {
+    if v.iter().all(|c| c.is_finite()) {
+        Ok(())
+    } else {
+        Err(invalid(field, format!("must be finite, got {:?}", v.as_slice())))
+    }
+}
+
+fn positive(field: &str, v: Real) -> Result<(), RestoreError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(invalid(field, format!("must be positive and finite, got {v:e}")))
+    }
+}
+
+impl<const D: usize> SimState<D> {
+    /// Checks the state on its own and against the simulation it is to be
+    /// restored into: `kinds` kinds and `walls` the scene's walls (the name,
+    /// kind, normal and drag of each must be the scene's; only the motion
+    /// evolves). Every value must be finite and in range, and the ids unique
+    /// and below `next_id`.
+    ///
+    /// ```
+    /// use tessera_core::{KindRegistry, Vector};
+    /// use tessera_sim::{ParticleSpec, SimBuilder};
+    /// let c = KindRegistry::paper().id("C").unwrap();
+    /// let mut b = SimBuilder::<2>::new().threads(1);
+    /// b.add_particle(ParticleSpec::new(c, Vector::<2>::zeros()));
+    /// let sim = b.build().unwrap();
+    /// let mut state = sim.save_state();
+    /// assert!(state.check(sim.kinds().len(), sim.walls()).is_ok());
+    /// state.particles[0].radius = -1.0;
+    /// let e = state.check(sim.kinds().len(), sim.walls()).unwrap_err();
+    /// assert!(e.to_string().starts_with("particles[0].radius"));
+    /// ```
+    pub fn check(&self, kinds: usize, walls: &[Wall<D>]) -> Result<(), RestoreError> {
+        positive("dt", self.dt)?;
+        positive("mass_scale", self.mass_scale)?;
+        if let Some(safety) = self.safety {
+            positive("safety", safety)?;
+        }
+        if !(self.time >= 0.0 && self.time.is_finite()) {
+            return Err(invalid("time", format!("must be finite and not negative, got {:e}", self.time)));
+        }
+        if self.particles.is_empty() {
+            return Err(invalid("particles", "the state has no particles"));
+        }
+        if self.walls.len() != walls.len() {
+            return Err(RestoreError::Walls { saved: self.walls.len(), scene: walls.len() });
+        }
+        for (i, (saved, scene)) in self.walls.iter().zip(walls).enumerate() {
+            let same = saved.name == scene.name
+                && saved.kind == scene.kind
+                && saved.normal == scene.normal
+                && saved.drag == scene.drag;
+            if !same {
+                return Err(invalid(
+                    format!("walls[{i}]"),
+                    format!("is not the scene's wall `{}` (name, kind, normal and drag must be the scene's)", scene.name),
+                ));
+            }
+            finite_vector(&format!("walls[{i}].origin"), &saved.origin)?;
+            finite_vector(&format!("walls[{i}].velocity"), &saved.velocity)?;
+        }
+        if !self.wall_reactions.is_empty() && self.wall_reactions.len() != walls.len() {
+            return Err(invalid(
+                "wall_reactions",
+                format!("{} reactions for {} walls", self.wall_reactions.len(), walls.len()),
+            ));
+        }
+        for (i, r) in self.wall_reactions.iter().enumerate() {
+            finite_vector(&format!("wall_reactions[{i}].contact"), &r.contact)?;
+            finite_vector(&format!("wall_reactions[{i}].drag"), &r.drag)?;
+        }
+        let mut ids = std::collections::BTreeSet::new();
+        for (index, p) in self.particles.iter().enumerate() {
+            let field = |name: &str| format!("particles[{index}].{name}");
+            if p.kind as usize >= kinds {
+                return Err(RestoreError::UnknownKind { index, kind: p.kind, kinds });
+            }
+            if !ids.insert(p.id) {
+                return Err(invalid(field("id"), format!("id {} appears twice", p.id)));
+            }
+            if p.id >= self.next_id {
+                return Err(invalid(field("id"), format!("id {} is not below next_id {}", p.id, self.next_id)));
+            }
+            positive(&field("radius"), p.radius)?;
+            positive(&field("listed_radius"), p.listed_radius)?;
+            finite_vector(&field("position"), &p.position)?;
+            finite_vector(&field("velocity"), &p.velocity)?;
+            finite_vector(&field("listed_position"), &p.listed_position)?;
+            finite_vector(&field("force"), &p.force)?;
+            if !(p.contact_force >= 0.0 && p.contact_force.is_finite()) {
+                return Err(invalid(
+                    field("contact_force"),
+                    format!("must be finite and not negative, got {:e}", p.contact_force),
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 impl<const D: usize, L: PairLaw> Sim<D, L> {
@@ -172,6 +305,22 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         let hood = world.resource::<Neighbourhood<D>>();
         let clock = world.resource::<Clock>();
         let (listed_x, listed_r) = hood.tracker.recorded();
+        let settings = world.resource::<Settings>();
+        let forces = StepForceModel::of(world.resource::<Model<L>>(), settings);
+        // the components hold the last step's forces unless they lag the
+        // buffers, which then still hold that step (`Sim::sync_components`)
+        let force = |s: usize| {
+            let component = || world.get::<Force<D>>(packed.entity[s]).map(|f| f.0);
+            let from_buffers = packed.components_stale.then(|| forces.last_step(packed, s).map(|(t, _)| t)).flatten();
+            from_buffers.or_else(component).unwrap_or_else(Vector::zeros)
+        };
+        let contact = |s: usize| {
+            if packed.components_stale {
+                packed.sums.contact(s)
+            } else {
+                world.get::<ContactForce>(packed.entity[s]).map_or(0.0, |c| c.0)
+            }
+        };
         let particles = (0..packed.len())
             .map(|s| SavedParticle {
                 id: packed.id[s],
@@ -182,18 +331,21 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
                 velocity: packed.velocity[s],
                 listed_position: listed_x.get(s).copied().unwrap_or(packed.position[s]),
                 listed_radius: listed_r.get(s).copied().unwrap_or(packed.radius[s]),
+                force: force(s),
+                contact_force: contact(s),
             })
             .collect();
         SimState {
             step: clock.step,
             time: clock.time,
-            dt: world.resource::<Settings>().dt,
+            dt: settings.dt,
             mass_scale: world.resource::<Model<L>>().mass_scale,
             safety: self.time_step_safety(),
             first_step: packed.first_step,
             rebuilds: hood.rebuilds,
             next_id: world.resource::<NextParticleId>().0,
             walls: world.resource::<WallSet<D>>().walls.clone(),
+            wall_reactions: world.resource::<WallSet<D>>().reactions.clone(),
             particles,
             rule_state: world
                 .get_resource::<KeptResources>()
@@ -203,16 +355,11 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
     }
 
     /// Replaces the dynamic state with a saved one; the next step continues the
-    /// saved run exactly. The simulation must come from the same scene.
+    /// saved run exactly, and the forces read before it are the saved run's.
+    /// The simulation must come from the same scene; a state that fails
+    /// [`SimState::check`] is refused and nothing is replaced.
     pub fn restore_state(&mut self, state: &SimState<D>) -> Result<(), RestoreError> {
-        let kinds = self.resources().resource::<Model<L>>().kinds.len();
-        if let Some((index, p)) = state.particles.iter().enumerate().find(|(_, p)| p.kind as usize >= kinds) {
-            return Err(RestoreError::UnknownKind { index, kind: p.kind, kinds });
-        }
-        let scene_walls = self.resources().resource::<WallSet<D>>().walls.len();
-        if scene_walls != state.walls.len() {
-            return Err(RestoreError::Walls { saved: state.walls.len(), scene: scene_walls });
-        }
+        state.check(self.kinds().len(), self.walls())?;
         let track_contact = self.resources().resource::<Settings>().track_contact;
         let world = self.world_mut();
         if let Some(kept) = world.remove_resource::<KeptResources>() {
@@ -245,7 +392,10 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
                 cell: p.cell.map(CellId),
             };
             let mut e = spawn_particle(world, ParticleId(p.id), &spec, p.radius, track_contact);
-            e.insert(PackSlot(slot as u32));
+            e.insert((PackSlot(slot as u32), Force(p.force)));
+            if track_contact {
+                e.insert(ContactForce(p.contact_force));
+            }
             packed.entity.push(e.id());
             packed.id.push(p.id);
             packed.kind.push(p.kind);
@@ -274,7 +424,7 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         }
         let mut walls = world.resource_mut::<WallSet<D>>();
         walls.walls = state.walls.clone();
-        walls.reactions.clear();
+        walls.reactions = state.wall_reactions.clone();
         Ok(())
     }
 }

@@ -130,7 +130,7 @@ fn run_all(plan: &plan::Plan, dir: &Path, options: &SweepOptions, interrupt: &At
                     }
                     let out = dir.join(plan::Plan::dir_of(run_plan));
                     let opts = RunOptions {
-                        scene: dir.join(plan::Plan::scene_of(run_plan)),
+                        scene: Some(dir.join(plan::Plan::scene_of(run_plan))),
                         out: out.clone(),
                         threads: options.threads,
                         seed: None,

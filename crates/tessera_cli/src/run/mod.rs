@@ -1,0 +1,434 @@
+//! `tessera run`: a scene through its protocol phases into a run directory,
+//! with checkpoints that resume bit for bit.
+//!
+//! Every file is written atomically. `summary.json` is written last, so a run
+//! directory without one (or with a `status` other than `done`) is visibly
+//! incomplete. What lives where: [`out_dir`] (the directory, its lock, the
+//! copy of a resumed run), [`checkpoint`] (saved and checked), [`measure`]
+//! (the tables' rows), [`outputs`] (the files), [`steps`] (how many steps a
+//! phase takes); this module drives the phases.
+
+mod checkpoint;
+mod measure;
+mod out_dir;
+mod outputs;
+mod steps;
+
+use std::{
+    collections::BTreeMap,
+    path::PathBuf,
+    sync::atomic::{AtomicBool, Ordering},
+    time::Instant,
+};
+
+use serde_json::{Value, json};
+use tessera_core::Real;
+use tessera_io::write_atomic;
+use tessera_mechanics::PaperLaw;
+use tessera_scene::{Interval, Plan, Scene};
+use tessera_sim::{Sim, SimError};
+
+use checkpoint::{CHECKPOINT_FILE, Checkpoint, scene_digest};
+use measure::{FreeWatch, WallInfo, cells_header, measure, travel, wall_infos};
+use outputs::{Outputs, write_force_plots, write_frame, write_picture};
+pub use steps::{expected_steps, phase_time_steps};
+use steps::scene_walls;
+
+use crate::{
+    error::{CliError, io},
+    observe, scene_io,
+};
+
+/// The options of `tessera run`.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// The scene file. A resume may leave it out: it then continues the
+    /// scene the run directory holds (`scene.resolved.json`).
+    pub scene: Option<PathBuf>,
+    /// The run directory.
+    pub out: PathBuf,
+    /// Worker threads (0: one per core).
+    pub threads: usize,
+    /// Replaces the scene's seed.
+    pub seed: Option<u64>,
+    /// `PATH=VALUE` overrides.
+    pub sets: Vec<String>,
+    /// A run directory to continue from its checkpoint.
+    pub resume: Option<PathBuf>,
+    /// Whether to draw a progress bar (on a terminal).
+    pub progress: bool,
+}
+
+/// What a finished run reports.
+#[derive(Clone, Debug)]
+pub struct RunReport {
+    /// Steps taken in all.
+    pub steps: u64,
+    /// Simulated time, s.
+    pub time: Real,
+}
+
+/// The resolved scene a run directory keeps.
+const RESOLVED_SCENE_FILE: &str = "scene.resolved.json";
+
+/// Runs a scene as `tessera run` does.
+pub fn run(options: &RunOptions, interrupt: &AtomicBool) -> Result<RunReport, CliError> {
+    let scene = match (&options.scene, &options.resume) {
+        (Some(path), _) => scene_io::load(path, &options.sets, options.seed)?,
+        (None, Some(dir)) => scene_io::load(&dir.join(RESOLVED_SCENE_FILE), &options.sets, options.seed)?,
+        (None, None) => return Err(CliError::BadInput("a scene file is needed (or --resume DIR)".into())),
+    };
+    match scene.dimension {
+        2 => run_in::<2>(options, &scene, interrupt),
+        3 => run_in::<3>(options, &scene, interrupt),
+        d => Err(CliError::BadInput(format!("dimension: must be 2 or 3, got {d}"))),
+    }
+}
+
+/// Builds the scene, reads and checks a checkpoint to resume from (all
+/// before the run directory is touched, so a refused resume writes nothing),
+/// then takes the run directory and drives the run.
+fn run_in<const D: usize>(options: &RunOptions, scene: &Scene, interrupt: &AtomicBool) -> Result<RunReport, CliError> {
+    let started = Instant::now();
+    let scene_value = serde_json::to_value(scene).map_err(|e| CliError::Other(e.to_string()))?;
+    let mut prepared = tessera_scene::prepare_with::<D>(scene, &crate::registry::rules::<D>())?;
+    // the stage clock costs nine clock reads per step (a fraction of a
+    // microsecond against steps of milliseconds): every run reports where its
+    // time went, in summary.json's `stage_seconds`
+    prepared.builder = prepared.builder.threads(options.threads).time_stages(true);
+    let (mut sim, plan) = prepared.build()?;
+    let header = cells_header(&sim);
+    // the walls as built: their start, which travel and strain count from,
+    // and the steps the whole run is expected to take
+    let walls = wall_infos(&sim, &plan);
+    let dts = phase_time_steps(&mut sim, &plan)?;
+    let expected = expected_steps(&plan, &scene_walls(&sim, scene), &dts).iter().fold(0u64, |a, &b| a.saturating_add(b));
+    let (checkpoint, out) = match &options.resume {
+        None => (None, Outputs::new(&options.out, &header)),
+        Some(dir) => {
+            if !dir.is_dir() {
+                return Err(CliError::BadInput(format!("--resume {}: not a run directory", dir.display())));
+            }
+            out_dir::refuse_links(dir)?;
+            let cp = Checkpoint::<D>::read(dir, &scene_value)?;
+            let path = dir.join(CHECKPOINT_FILE);
+            cp.check(&plan, &path)?;
+            sim.restore_state(&cp.state)
+                .map_err(|e| CliError::BadInput(format!("--resume {}: checkpoint.state.{e}", path.display())))?;
+            let out = Outputs::resumed(&options.out, dir, &cp, &header)?;
+            (Some(cp), out)
+        }
+    };
+    let _locked = out_dir::prepare(&options.out, options.resume.as_deref())?;
+    // one entry into the thread pool for the whole run, not one per step
+    sim.in_pool(|sim| drive(sim, &plan, &walls, expected, options, scene, &scene_value, checkpoint, out, interrupt, started))
+}
+
+/// Runs a built simulation through the scene's phases, writing its outputs.
+#[allow(clippy::too_many_arguments)]
+fn drive<const D: usize>(
+    sim: &mut Sim<D, PaperLaw>,
+    plan: &Plan<D>,
+    walls: &[WallInfo<D>],
+    expected: u64,
+    options: &RunOptions,
+    scene: &Scene,
+    scene_value: &Value,
+    checkpoint: Option<Checkpoint<D>>,
+    mut out: Outputs,
+    interrupt: &AtomicBool,
+    started: Instant,
+) -> Result<RunReport, CliError> {
+    let dir = options.out.as_path();
+    out_dir::subdirectories(dir, &["frames", "images"])?;
+    let resolved_path = dir.join(RESOLVED_SCENE_FILE);
+    let resolved_text = serde_json::to_string_pretty(&scene_value).unwrap_or_default();
+    write_atomic(&resolved_path, resolved_text.as_bytes()).map_err(|e| io(&resolved_path, e))?;
+    let provenance = json!({
+        "tessera_version": env!("CARGO_PKG_VERSION"),
+        "git_revision": env!("TESSERA_GIT_REVISION"),
+        "seed": scene.seed,
+        "threads": options.threads,
+        "command": std::env::args().collect::<Vec<_>>(),
+        "scene_file": options.scene.as_ref().map(|p| p.display().to_string()),
+        "sets": options.sets,
+        "resumed_from": options.resume.as_ref().map(|p| p.display().to_string()),
+        "simulation": sim.describe(),
+        "plugins": [],
+        "rules": [],
+    });
+    let provenance_path = dir.join("provenance.json");
+    write_atomic(&provenance_path, serde_json::to_string_pretty(&provenance).unwrap_or_default().as_bytes())
+        .map_err(|e| io(&provenance_path, e))?;
+
+    let (mut phase_index, mut phase_start_step, mut phase_start_time, mut previous_wall_time) = (0, 0, 0.0, 0.0);
+    let mut resumed_mid_phase = false;
+    let mut phase_log: Vec<Value> = Vec::new();
+    if let Some(cp) = &checkpoint {
+        (phase_index, phase_start_step, phase_start_time) = (cp.phase, cp.phase_start_step, cp.phase_start_time);
+        previous_wall_time = cp.wall_time_s;
+        phase_log = cp.phases_done.clone();
+        resumed_mid_phase = true;
+        tracing::info!(step = cp.state.step, "resumed from checkpoint");
+    } else {
+        measure(sim, walls, &plan.phases[0].name).record(&mut out);
+        if plan.frames.is_some() {
+            write_frame(sim, &mut out)?;
+        }
+    }
+
+    let mut free_watch = FreeWatch::default();
+    free_watch.remember(&sim.drag_ties());
+    // the step as the run starts (or resumes); each phase's own is in `phases`
+    let dt = sim.dt();
+    let bar = progress_bar(options.progress, expected, sim.clock().step);
+    let mut failure: Option<SimError> = None;
+    let (mut last_log, first_step) = (Instant::now(), sim.clock().step);
+    let mut interrupted = false;
+
+    'phases: while phase_index < plan.phases.len() {
+        let phase = &plan.phases[phase_index];
+        if !resumed_mid_phase {
+            for (w, v) in &phase.wall_velocities {
+                sim.set_wall_velocity(*w, *v);
+            }
+            phase_start_step = sim.clock().step;
+            phase_start_time = sim.clock().time;
+            if let Some(safety) = phase.safety
+                && Some(safety) != sim.time_step_safety()
+            {
+                sim.set_time_step_safety(safety)
+                    .map_err(|e| CliError::BadInput(format!("protocol[{phase_index}].safety: {e}")))?;
+            }
+            if phase.mass_scale != sim.mass_scale() {
+                sim.set_mass_scale(phase.mass_scale)
+                    .map_err(|e| CliError::BadInput(format!("protocol[{phase_index}].mass_scale: {e}")))?;
+            }
+        }
+        resumed_mid_phase = false;
+        sim.set_phase(&phase.name);
+        tracing::info!(phase = %phase.name, step = sim.clock().step, time_s = sim.clock().time, "phase starts");
+        let stopped_by = loop {
+            let clock = sim.clock();
+            if let Some(s) = phase.stop.steps
+                && clock.step - phase_start_step >= s
+            {
+                break "steps";
+            }
+            if let Some(t) = phase.stop.time
+                && clock.time - phase_start_time >= t * (1.0 - 1e-12)
+            {
+                break "time";
+            }
+            if let Some(c) = &phase.stop.compression
+                && travel(sim, &walls[c.wall], c.wall) >= c.strain * c.reference_length
+            {
+                break "compression";
+            }
+            if interrupt.load(Ordering::SeqCst) {
+                interrupted = true;
+                break 'phases;
+            }
+            let before = clock.time;
+            if let Err(e) = sim.step() {
+                failure = Some(e);
+                break 'phases;
+            }
+            let clock = sim.clock();
+            if plan.metrics.due(clock.step, before, clock.time) {
+                let m = measure(sim, walls, &phase.name);
+                free_watch.check(&m.ties, clock.time, clock.step);
+                m.record(&mut out);
+            }
+            if plan.frames.is_some_and(|f| f.due(clock.step, before, clock.time)) {
+                write_frame(sim, &mut out)?;
+            }
+            if plan.images.is_some_and(|f| f.due(clock.step, before, clock.time)) {
+                let path = dir.join(format!("images/{:06}.png", out.images));
+                write_picture(sim, plan, &path)?;
+                out.images += 1;
+            }
+            if plan.checkpoint.is_some_and(|f: Interval| f.due(clock.step, before, clock.time)) {
+                let wall = previous_wall_time + started.elapsed().as_secs_f64();
+                write_checkpoint(
+                    sim,
+                    scene_value,
+                    (phase_index, phase_start_step, phase_start_time),
+                    &phase_log,
+                    &mut out,
+                    wall,
+                )?;
+            }
+            if out.last_flush.elapsed().as_secs_f64() > 2.0 {
+                out.flush()?;
+            }
+            if clock.step.is_multiple_of(64) {
+                bar.set_position(clock.step);
+                bar.set_message(format!("t = {:.4e} s, phase {}", clock.time, phase.name));
+                if last_log.elapsed().as_secs_f64() > 10.0 {
+                    last_log = Instant::now();
+                    let rate = (clock.step - first_step) as f64 / started.elapsed().as_secs_f64().max(1e-9);
+                    tracing::info!(
+                        step = clock.step,
+                        time_s = clock.time,
+                        steps_per_s = rate,
+                        expected_steps = expected,
+                        "progress"
+                    );
+                }
+            }
+        };
+        if plan.images_at_phase_ends {
+            write_picture(sim, plan, &dir.join(format!("images/{}.png", phase.name)))?;
+        }
+        let clock = sim.clock();
+        let at_end: serde_json::Map<String, Value> =
+            measure(sim, walls, &phase.name).named.into_iter().map(|(k, v)| (k, json!(v))).collect();
+        phase_log.push(json!({
+            "name": phase.name,
+            "end_step": clock.step,
+            "end_time_s": clock.time,
+            "stopped_by": stopped_by,
+            "mass_scale": sim.mass_scale(),
+            "safety": sim.time_step_safety(),
+            "dt_s": sim.dt(),
+            "metrics": at_end,
+        }));
+        phase_index += 1;
+    }
+    bar.finish_and_clear();
+
+    let clock = sim.clock();
+    let wall_time = previous_wall_time + started.elapsed().as_secs_f64();
+    if failure.is_none() {
+        // an unstable state is never checkpointed; a finished run's checkpoint
+        // resumes into the same ending
+        write_checkpoint(
+            sim,
+            scene_value,
+            (phase_index, phase_start_step, phase_start_time),
+            &phase_log,
+            &mut out,
+            wall_time,
+        )?;
+    }
+    // the final state (the last good one when the run went unstable)
+    let last_phase = plan.phases.get(phase_index.min(plan.phases.len() - 1)).map_or("", |p| p.name.as_str());
+    let last = measure(sim, walls, last_phase);
+    let finals = last.named.clone();
+    if out.metrics.rows().last().is_none_or(|r| r[1] != clock.step.to_string()) {
+        last.record(&mut out);
+    }
+    if plan.frames.is_some() && out.frames.last().is_none_or(|f| f.0 != clock.time) {
+        write_frame(sim, &mut out)?;
+    }
+    write_picture(sim, plan, &dir.join("final.png"))?;
+    write_force_plots(&out, dir)?;
+    out.flush()?;
+
+    let status = if failure.is_some() {
+        "unstable"
+    } else if interrupted {
+        "interrupted"
+    } else {
+        "done"
+    };
+    let mut by_kind = BTreeMap::new();
+    let frame = observe::frame(sim);
+    for k in &frame.kind {
+        *by_kind.entry(sim.kinds().name(tessera_core::KindId(*k as u16)).to_string()).or_insert(0u64) += 1;
+    }
+    let mut metrics = serde_json::Map::new();
+    for (k, v) in &finals {
+        metrics.insert(k.clone(), json!(v));
+    }
+    let mut summary = json!({
+        "status": status,
+        "steps": clock.step,
+        "dt_s": dt,
+        "critical_dt_s": sim.critical_step().dt,
+        "critical_dt_source": sim.critical_step_source(),
+        "sim_time_s": clock.time,
+        "wall_time_s": wall_time,
+        "threads": options.threads,
+        "seed": scene.seed,
+        "particles": {"total": frame.kind.len(), "by_kind": by_kind},
+        "phases": phase_log,
+        "frames": out.frames.len(),
+        "neighbour_rebuilds": sim.neighbour_rebuilds(),
+        "metrics": metrics,
+    });
+    if let Some(times) = sim.stage_times() {
+        let stages: serde_json::Map<String, serde_json::Value> =
+            times.stages().map(|(set, d)| (format!("{set:?}").to_lowercase(), json!(d.as_secs_f64()))).collect();
+        summary["stage_seconds"] = serde_json::Value::Object(stages);
+    }
+    if let Some(SimError::Unstable(e)) = &failure {
+        summary["error"] = json!({
+            "message": e.to_string(),
+            "step": e.step,
+            "time_s": e.time,
+            "particle": e.particle.0,
+            "partner": e.partner.map(|p| p.0),
+            "quantity": format!("{:?}", e.quantity),
+            "value": e.value,
+            "limit": e.limit,
+        });
+    }
+    let summary_path = dir.join("summary.json");
+    write_atomic(&summary_path, serde_json::to_string_pretty(&summary).unwrap_or_default().as_bytes())
+        .map_err(|e| io(&summary_path, e))?;
+    if let Some(SimError::Unstable(e)) = failure {
+        return Err(CliError::Unstable(e.to_string()));
+    }
+    if interrupted {
+        return Err(CliError::Other(format!(
+            "interrupted at step {}; a checkpoint is in {}: continue with `tessera run --resume {}`",
+            clock.step,
+            dir.display(),
+            crate::shell::quote(&dir.display().to_string())
+        )));
+    }
+    Ok(RunReport { steps: clock.step, time: clock.time })
+}
+
+fn progress_bar(enabled: bool, total: u64, position: u64) -> indicatif::ProgressBar {
+    if !enabled {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::with_draw_target(Some(total), indicatif::ProgressDrawTarget::stderr());
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:30} step {pos}/{len} ({per_sec}, ETA {eta}) {msg}")
+    {
+        bar.set_style(style);
+    }
+    bar.set_position(position);
+    bar
+}
+
+/// Flushes the outputs, then saves where the run stands beside them.
+fn write_checkpoint<const D: usize>(
+    sim: &Sim<D, PaperLaw>,
+    scene: &Value,
+    (phase, phase_start_step, phase_start_time): (usize, u64, Real),
+    phases_done: &[Value],
+    out: &mut Outputs,
+    wall_time_s: f64,
+) -> Result<(), CliError> {
+    let cp = Checkpoint {
+        scene_sha256: scene_digest(scene),
+        state: sim.save_state(),
+        phase,
+        phase_start_step,
+        phase_start_time,
+        frames: out.frames.clone(),
+        images: out.images,
+        metrics_rows: out.metrics.len(),
+        walls_rows: out.walls.len(),
+        force_rows: out.force.len(),
+        cells_rows: out.cells.len(),
+        phases_done: phases_done.to_vec(),
+        wall_time_s,
+    };
+    out.flush()?;
+    cp.write(&out.dir)
+}

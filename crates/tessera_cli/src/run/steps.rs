@@ -1,0 +1,79 @@
+//! How many steps a run's phases take, at the step each phase runs at: for
+//! `tessera check`'s estimate and the progress bar.
+
+use tessera_core::{Real, Vector};
+use tessera_mechanics::PaperLaw;
+use tessera_scene::{Plan, Scene};
+use tessera_sim::Sim;
+
+use crate::error::CliError;
+
+/// Each phase's time step: the step chosen at set-up, or the one chosen
+/// for the phase's mass scale (`protocol[i].mass_scale`) and safety factor
+/// (`protocol[i].safety`; the step is that factor times the critical step).
+pub fn phase_time_steps<const D: usize>(sim: &mut Sim<D, PaperLaw>, plan: &Plan<D>) -> Result<Vec<Real>, CliError> {
+    let (here, safety_here) = (sim.mass_scale(), sim.time_step_safety());
+    plan.phases
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let at_masses = if p.mass_scale == here {
+                sim.dt()
+            } else {
+                sim.time_step_at_mass_scale(p.mass_scale)
+                    .map_err(|e| CliError::BadInput(format!("protocol[{i}].mass_scale: {e}")))?
+            };
+            Ok(match (p.safety, safety_here) {
+                (Some(phase), Some(now)) if phase != now => at_masses / now * phase,
+                _ => at_masses,
+            })
+        })
+        .collect()
+}
+
+/// Expected steps of each phase at its time step (`dts`, one per phase). A
+/// compression stop counts the wall's travel since t = 0, so a phase that
+/// continues a compression begun in an earlier one takes only the remaining
+/// travel.
+pub fn expected_steps<const D: usize>(plan: &Plan<D>, walls: &[tessera_mechanics::Wall<D>], dts: &[Real]) -> Vec<u64> {
+    let mut velocity: Vec<Vector<D>> = walls.iter().map(|w| w.velocity).collect();
+    let mut travel: Vec<Real> = vec![0.0; walls.len()];
+    plan.phases
+        .iter()
+        .zip(dts)
+        .map(|(p, &dt)| {
+            for (w, v) in &p.wall_velocities {
+                velocity[*w] = *v;
+            }
+            let mut n = u64::MAX;
+            if let Some(s) = p.stop.steps {
+                n = n.min(s);
+            }
+            if let Some(t) = p.stop.time {
+                n = n.min((t / dt).ceil() as u64);
+            }
+            if let Some(c) = &p.stop.compression {
+                let speed = velocity[c.wall].dot(&walls[c.wall].normal);
+                if speed > 0.0 {
+                    let remaining = (c.strain * c.reference_length - travel[c.wall]).max(0.0);
+                    n = n.min((remaining / speed / dt).ceil() as u64);
+                }
+            }
+            if n != u64::MAX {
+                for (t, (v, w)) in travel.iter_mut().zip(velocity.iter().zip(walls)) {
+                    *t += v.dot(&w.normal) * n as Real * dt;
+                }
+            }
+            n
+        })
+        .collect()
+}
+
+/// The walls as the scene starts them (for the expected step count).
+pub(super) fn scene_walls<const D: usize>(sim: &Sim<D, PaperLaw>, scene: &Scene) -> Vec<tessera_mechanics::Wall<D>> {
+    let mut walls = sim.walls().to_vec();
+    for (w, entry) in walls.iter_mut().zip(&scene.walls) {
+        w.velocity = entry.velocity.as_deref().map_or(Vector::zeros(), |v| Vector::<D>::from_fn(|i, _| v[i]));
+    }
+    walls
+}
