@@ -86,6 +86,7 @@ fn report<const D: usize>(scene: &Scene) -> Result<String, CliError> {
         let masses = if own.is_empty() { String::new() } else { format!(" ({}, dt {phase_dt:.4e} s)", own.join(", ")) };
         let _ = writeln!(out, "  phase `{}`: about {shown} steps{masses}", p.name);
     }
+    crate::run::total_steps(&plan, &steps, scene.numerics.max_steps)?;
     let _ = writeln!(out, "expected steps: about {total} ({simulated:.4e} s simulated)");
     for line in phase_mass_lines(&plan.phases) {
         let _ = writeln!(out, "{line}");
@@ -102,7 +103,45 @@ fn report<const D: usize>(scene: &Scene) -> Result<String, CliError> {
     // packed buffers (~14 vectors and scalars of 8 bytes per particle and dimension), the list, the ECS
     let bytes = plan.particle_count * (16 * D * 8 + 64) + entries * 4 + plan.particle_count * 160;
     let _ = writeln!(out, "memory estimate: {:.1} MiB", bytes as f64 / (1024.0 * 1024.0));
+    let _ = writeln!(out, "{}", wall_time_line(&mut sim, total));
     Ok(out)
+}
+
+/// The run's wall time, estimated from a short timed trial: up to 20 steps
+/// (or one second) of the scene as built, on the threads a run takes by
+/// default. The first steps of a run; rules that grow the scene, and the
+/// phases' own steps, change it later.
+fn wall_time_line<const D: usize>(sim: &mut tessera_sim::Sim<D, tessera_mechanics::PaperLaw>, total: u64) -> String {
+    let started = std::time::Instant::now();
+    let mut taken = 0u64;
+    while taken < 20.min(total) && started.elapsed().as_secs_f64() < 1.0 {
+        if let Err(e) = sim.step() {
+            return format!("wall time estimate: none (the trial steps failed: {e})");
+        }
+        taken += 1;
+    }
+    if taken == 0 {
+        return "wall time estimate: none (no steps to take)".into();
+    }
+    let per_step = started.elapsed().as_secs_f64() / taken as f64;
+    let seconds = per_step * total as f64;
+    let shown = if seconds < 120.0 {
+        format!("{seconds:.0} s")
+    } else if seconds < 7200.0 {
+        format!("{:.0} min", seconds / 60.0)
+    } else if seconds < 172_800.0 {
+        format!("{:.1} h", seconds / 3600.0)
+    } else {
+        format!("{:.0} days", seconds / 86_400.0)
+    };
+    let threads = match sim.threads() {
+        0 => "one per core".to_string(),
+        n => n.to_string(),
+    };
+    format!(
+        "wall time estimate: about {shown} ({per_step:.2e} s per step over {taken} timed steps, threads: {threads}; \
+         the first steps only: rules that grow the scene change it)"
+    )
 }
 
 /// What the scene's mass scale and safety factor are measured to cost and

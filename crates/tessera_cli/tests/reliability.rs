@@ -373,3 +373,44 @@ fn an_out_that_is_a_file_is_refused() {
     assert_eq!(e.exit_code(), 2, "{e}");
     assert_eq!(fs::read_to_string(&file).unwrap(), "mine");
 }
+
+/// Class 14: a run expected to take more than `numerics.max_steps` (1e10 by
+/// default) or never to stop is refused by `check` and by `run`, naming the
+/// limit, before anything is written; raising the limit lets it through.
+#[test]
+fn endless_runs_are_refused_unless_asked() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = write_scene(tmp.path(), "small.json", SMALL_SCENE);
+    let s = scene.to_str().unwrap();
+    let cases = [
+        ("protocol[1].walls.plate=[0,-3e-11]", "numerics.max_steps"),
+        ("kinds.set.C.mass=1e-36", "numerics.max_steps"),
+        ("numerics.time_step.dt=1e-300", "numerics.max_steps"),
+        ("protocol[0].stop={\"steps\":10000000000000000000}", "numerics.max_steps"),
+        ("protocol[0].stop={\"time\":1e300}", "numerics.max_steps"),
+    ];
+    for (set, needle) in cases {
+        for verb in ["check", "run"] {
+            let out = tmp.path().join("out");
+            let mut args = vec![verb, s, "--set", set];
+            if verb == "run" {
+                args.extend(["--out", out.to_str().unwrap()]);
+            }
+            let result = tessera().args(&args).output().unwrap();
+            let stderr = String::from_utf8_lossy(&result.stderr);
+            assert_eq!(result.status.code(), Some(2), "{verb} --set {set}: {stderr}");
+            assert!(stderr.contains(needle), "{verb} --set {set}: {stderr}");
+            assert!(!out.exists(), "{verb} --set {set} wrote {}", out.display());
+        }
+    }
+    let raised =
+        tessera().args(["check", s, "--set", cases[0].0, "--set", "numerics.max_steps=1e15"]).output().unwrap();
+    assert_eq!(raised.status.code(), Some(2), "max_steps is an integer");
+    let raised = tessera()
+        .args(["check", s, "--set", cases[0].0, "--set", "numerics.max_steps=1000000000000000"])
+        .output()
+        .unwrap();
+    assert_eq!(raised.status.code(), Some(0), "{}", String::from_utf8_lossy(&raised.stderr));
+    let report = String::from_utf8_lossy(&raised.stdout);
+    assert!(report.contains("wall time estimate: about"), "{report}");
+}

@@ -596,6 +596,22 @@ pub struct Numerics {
     /// rules or explicit particles must state its own counts.
     #[serde(default = "unit_scale", skip_serializing_if = "is_unit_scale")]
     pub resolution: f64,
+    /// The most steps a run may be expected to take (default 1e10): `check`
+    /// and `run` refuse a longer run, most often a unit slip (a speed in m/s
+    /// in a micrometre scene, a mass far too light), unless this is raised.
+    #[serde(default = "default_max_steps", skip_serializing_if = "is_default_max_steps")]
+    pub max_steps: u64,
+}
+
+/// The default of `numerics.max_steps`.
+pub const DEFAULT_MAX_STEPS: u64 = 10_000_000_000;
+
+fn default_max_steps() -> u64 {
+    DEFAULT_MAX_STEPS
+}
+
+fn is_default_max_steps(n: &u64) -> bool {
+    *n == DEFAULT_MAX_STEPS
 }
 
 fn unit_scale() -> f64 {
@@ -650,6 +666,7 @@ impl Default for Numerics {
             max_step_fraction: default_step_fraction(),
             mass_scale: 1.0,
             resolution: 1.0,
+            max_steps: DEFAULT_MAX_STEPS,
         }
     }
 }

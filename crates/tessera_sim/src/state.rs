@@ -232,7 +232,10 @@ impl<const D: usize> SimState<D> {
             if !same {
                 return Err(invalid(
                     format!("walls[{i}]"),
-                    format!("is not the scene's wall `{}` (name, kind, normal and drag must be the scene's)", scene.name),
+                    format!(
+                        "is not the scene's wall `{}` (name, kind, normal and drag must be the scene's)",
+                        scene.name
+                    ),
                 ));
             }
             finite_vector(&format!("walls[{i}].origin"), &saved.origin)?;

@@ -126,7 +126,8 @@ impl<const D: usize> Checkpoint<D> {
 
     /// Checks where the checkpoint says the run stood against the scene's
     /// protocol: the phase and its start, the phases ended, the frames.
-    pub fn check(&self, plan: &Plan<D>, path: &Path) -> Result<(), CliError> {
+    /// A run takes at most `max_steps` steps (`numerics.max_steps`).
+    pub fn check(&self, plan: &Plan<D>, max_steps: u64, path: &Path) -> Result<(), CliError> {
         let bad = |field: &str, why: String| refused(path, format!("checkpoint.{field}: {why}"));
         let phases = plan.phases.len();
         if self.phase > phases {
@@ -139,6 +140,9 @@ impl<const D: usize> Checkpoint<D> {
             ));
         }
         let (step, time) = (self.state.step, self.state.time);
+        if step > max_steps {
+            return Err(bad("state.step", format!("{step} is more than numerics.max_steps = {max_steps}")));
+        }
         if self.phase_start_step > step {
             return Err(bad("phase_start_step", format!("{} is after the state's step {step}", self.phase_start_step)));
         }

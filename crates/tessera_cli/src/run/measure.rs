@@ -46,7 +46,6 @@ pub(super) const WALLS_HEADER: &[&str] = &[
 pub(super) const FORCE_HEADER: &[&str] =
     &["time_s", "step", "wall", "displacement_m", "strain", "force_N", "force_eq13_N", "force_geometric_N"];
 
-
 /// Wall geometry the metrics need: initial point, normal, and the reference
 /// length of a compression, if any phase names one.
 pub(super) struct WallInfo<const D: usize> {
@@ -360,4 +359,3 @@ mod tests {
         assert!(!watch.check(&ties(0, 0), 3.0, 30), "once per run");
     }
 }
-

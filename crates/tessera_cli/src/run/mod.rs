@@ -31,8 +31,8 @@ use tessera_sim::{Sim, SimError};
 use checkpoint::{CHECKPOINT_FILE, Checkpoint, scene_digest};
 use measure::{FreeWatch, WallInfo, cells_header, measure, travel, wall_infos};
 use outputs::{Outputs, write_force_plots, write_frame, write_picture};
-pub use steps::{expected_steps, phase_time_steps};
 use steps::scene_walls;
+pub use steps::{expected_steps, phase_time_steps, total_steps};
 
 use crate::{
     error::{CliError, io},
@@ -102,7 +102,8 @@ fn run_in<const D: usize>(options: &RunOptions, scene: &Scene, interrupt: &Atomi
     // and the steps the whole run is expected to take
     let walls = wall_infos(&sim, &plan);
     let dts = phase_time_steps(&mut sim, &plan)?;
-    let expected = expected_steps(&plan, &scene_walls(&sim, scene), &dts).iter().fold(0u64, |a, &b| a.saturating_add(b));
+    let steps = expected_steps(&plan, &scene_walls(&sim, scene), &dts);
+    let expected = total_steps(&plan, &steps, scene.numerics.max_steps)?;
     let (checkpoint, out) = match &options.resume {
         None => (None, Outputs::new(&options.out, &header)),
         Some(dir) => {
@@ -112,7 +113,7 @@ fn run_in<const D: usize>(options: &RunOptions, scene: &Scene, interrupt: &Atomi
             out_dir::refuse_links(dir)?;
             let cp = Checkpoint::<D>::read(dir, &scene_value)?;
             let path = dir.join(CHECKPOINT_FILE);
-            cp.check(&plan, &path)?;
+            cp.check(&plan, scene.numerics.max_steps, &path)?;
             sim.restore_state(&cp.state)
                 .map_err(|e| CliError::BadInput(format!("--resume {}: checkpoint.state.{e}", path.display())))?;
             let out = Outputs::resumed(&options.out, dir, &cp, &header)?;
@@ -121,7 +122,9 @@ fn run_in<const D: usize>(options: &RunOptions, scene: &Scene, interrupt: &Atomi
     };
     let _locked = out_dir::prepare(&options.out, options.resume.as_deref())?;
     // one entry into the thread pool for the whole run, not one per step
-    sim.in_pool(|sim| drive(sim, &plan, &walls, expected, options, scene, &scene_value, checkpoint, out, interrupt, started))
+    sim.in_pool(|sim| {
+        drive(sim, &plan, &walls, expected, options, scene, &scene_value, checkpoint, out, interrupt, started)
+    })
 }
 
 /// Runs a built simulation through the scene's phases, writing its outputs.

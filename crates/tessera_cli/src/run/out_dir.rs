@@ -38,8 +38,7 @@ fn lock(dir: &Path) -> Result<LockedDir, CliError> {
     if fs::symlink_metadata(&path).is_ok_and(|m| !m.file_type().is_file()) {
         return Err(CliError::BadInput(format!("--out {}: {LOCK_FILE} is not a plain file", dir.display())));
     }
-    let file =
-        fs::OpenOptions::new().create(true).truncate(false).write(true).open(&path).map_err(|e| io(&path, e))?;
+    let file = fs::OpenOptions::new().create(true).truncate(false).write(true).open(&path).map_err(|e| io(&path, e))?;
     match file.try_lock() {
         Ok(()) => Ok(LockedDir { _lock: file }),
         Err(fs::TryLockError::WouldBlock) => Err(CliError::BadInput(format!(

@@ -119,7 +119,11 @@ pub(super) fn write_frame<const D: usize>(sim: &mut Sim<D, PaperLaw>, out: &mut 
     out.flush()
 }
 
-pub(super) fn write_picture<const D: usize>(sim: &mut Sim<D, PaperLaw>, plan: &Plan<D>, path: &Path) -> Result<(), CliError> {
+pub(super) fn write_picture<const D: usize>(
+    sim: &mut Sim<D, PaperLaw>,
+    plan: &Plan<D>,
+    path: &Path,
+) -> Result<(), CliError> {
     let frame = observe::frame(sim);
     let input = observe::picture(&frame, D, observe::wall_marks(sim), plan.colour_by);
     let png = render_png(&input, plan.width_px).map_err(|e| io(path, e))?;

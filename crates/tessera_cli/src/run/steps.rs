@@ -50,13 +50,13 @@ pub fn expected_steps<const D: usize>(plan: &Plan<D>, walls: &[tessera_mechanics
                 n = n.min(s);
             }
             if let Some(t) = p.stop.time {
-                n = n.min((t / dt).ceil() as u64);
+                n = n.min(steps_for(t / dt));
             }
             if let Some(c) = &p.stop.compression {
                 let speed = velocity[c.wall].dot(&walls[c.wall].normal);
                 if speed > 0.0 {
                     let remaining = (c.strain * c.reference_length - travel[c.wall]).max(0.0);
-                    n = n.min((remaining / speed / dt).ceil() as u64);
+                    n = n.min(steps_for(remaining / speed / dt));
                 }
             }
             if n != u64::MAX {
@@ -69,6 +69,12 @@ pub fn expected_steps<const D: usize>(plan: &Plan<D>, walls: &[tessera_mechanics
         .collect()
 }
 
+/// Steps to cover `x` steps' worth, rounded up; a count past `u64` is
+/// `u64::MAX - 1` (`u64::MAX` means no stop applies).
+fn steps_for(x: Real) -> u64 {
+    if x >= (u64::MAX - 1) as Real { u64::MAX - 1 } else { x.ceil() as u64 }
+}
+
 /// The walls as the scene starts them (for the expected step count).
 pub(super) fn scene_walls<const D: usize>(sim: &Sim<D, PaperLaw>, scene: &Scene) -> Vec<tessera_mechanics::Wall<D>> {
     let mut walls = sim.walls().to_vec();
@@ -76,4 +82,27 @@ pub(super) fn scene_walls<const D: usize>(sim: &Sim<D, PaperLaw>, scene: &Scene)
         w.velocity = entry.velocity.as_deref().map_or(Vector::zeros(), |v| Vector::<D>::from_fn(|i, _| v[i]));
     }
     walls
+}
+
+/// The steps the whole run is expected to take (`steps`, one per phase),
+/// refusing a run that never ends or is expected to take more than
+/// `max_steps` (`numerics.max_steps`).
+pub fn total_steps<const D: usize>(plan: &Plan<D>, steps: &[u64], max_steps: u64) -> Result<u64, CliError> {
+    if let Some((i, p)) = plan.phases.iter().enumerate().zip(steps).find(|(_, n)| **n == u64::MAX).map(|(p, _)| p) {
+        return Err(CliError::BadInput(format!(
+            "protocol[{i}].stop: phase `{}` never stops (its compression wall does not move towards the \
+             opposite wall, and it has no step or time limit)",
+            p.name
+        )));
+    }
+    let total = steps.iter().fold(0u64, |a, &b| a.saturating_add(b));
+    if total > max_steps {
+        let shown = if total > 1_000_000_000_000 { format!("{:.2e}", total as Real) } else { total.to_string() };
+        return Err(CliError::BadInput(format!(
+            "expected steps: about {shown}, more than numerics.max_steps = {max_steps}: check the units of the \
+             speeds, masses and times (a speed in m/s in a micrometre scene, a mass far too light); to run it \
+             anyway, raise the limit (--set numerics.max_steps=N)"
+        )));
+    }
+    Ok(total)
 }
