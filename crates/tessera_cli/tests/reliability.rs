@@ -414,3 +414,47 @@ fn endless_runs_are_refused_unless_asked() {
     let report = String::from_utf8_lossy(&raised.stdout);
     assert!(report.contains("wall time estimate: about"), "{report}");
 }
+
+/// Every file of a run directory that is text, for a look for NaN and inf.
+fn text_files(dir: &Path) -> Vec<(PathBuf, String)> {
+    snapshot(dir).into_iter().filter_map(|(p, bytes)| String::from_utf8(bytes).ok().map(|t| (p, t))).collect()
+}
+
+/// Class 12: a result that is not finite, or a phase stop that overshoots
+/// its target, ends the run as unstable (exit 3) with the quantity named;
+/// no file it leaves holds NaN or inf, and no summary says `done`.
+#[test]
+fn results_that_are_not_finite_end_the_run_and_are_never_written() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = write_scene(tmp.path(), "small.json", SMALL_SCENE);
+    let cases = [
+        ("particles[0].position=[1e300,0]", 3, "is not finite"),
+        ("particles[0].velocity=[1e300,0]", 3, "is not finite"),
+        ("protocol[1].walls.plate=[0,-1e300]", 3, "past its target"),
+        ("protocol[0].mass_scale=1e-300", 2, "protocol[0].mass_scale"),
+    ];
+    for (k, (set, code, needle)) in cases.iter().enumerate() {
+        let out = tmp.path().join(format!("run{k}"));
+        let result =
+            tessera().args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--set", set]).output();
+        let result = result.unwrap();
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        assert_eq!(result.status.code(), Some(*code), "--set {set}: {stderr}");
+        assert!(stderr.contains(needle), "--set {set}: {stderr}");
+        if out.exists() {
+            for (path, text) in text_files(&out) {
+                for token in ["NaN", "inf"] {
+                    let words = text.split(|c: char| !c.is_ascii_alphanumeric());
+                    assert!(!words.clone().any(|w| w == token), "--set {set}: {} holds {token}", path.display());
+                }
+            }
+            let summary = out.join("summary.json");
+            if summary.exists() {
+                let s = json(&summary);
+                assert_ne!(s["status"], "done", "--set {set}");
+                let nulls = |v: &Value| v.as_object().is_some_and(|m| m.values().any(Value::is_null));
+                assert!(!nulls(&s["metrics"]), "--set {set}: a metric is null: {}", s["metrics"]);
+            }
+        }
+    }
+}

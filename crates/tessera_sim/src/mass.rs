@@ -119,7 +119,12 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         let world = self.world_mut();
         world.resource_mut::<Model<L>>().scale_masses(scale)?;
         match choose_step_or_keep::<L, D>(world) {
-            Ok(choice) => Ok(choice),
+            // a step that underflows stops the clock: the phase would never end
+            Ok(choice) if choice.dt.is_normal() => Ok(choice),
+            Ok(choice) => {
+                world.resource_mut::<Model<L>>().scale_masses(old)?;
+                Err(ParameterError::new("mass_scale", scale, format!("gives a time step of {:e} s", choice.dt)).into())
+            }
             Err(e) => {
                 world.resource_mut::<Model<L>>().scale_masses(old)?;
                 Err(e)

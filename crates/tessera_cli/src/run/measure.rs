@@ -163,6 +163,24 @@ impl FreeWatch {
 }
 
 impl Measurement {
+    /// The first quantity that is not finite (NaN or infinite), by name.
+    pub(super) fn non_finite(&self) -> Option<String> {
+        if let Some((name, _)) = self.named.iter().find(|(_, v)| !v.is_finite()) {
+            return Some(name.clone());
+        }
+        let bad = |cell: &String| cell.parse::<f64>().is_ok_and(|v| !v.is_finite());
+        if let Some(k) = self.metrics.iter().position(bad) {
+            return Some(METRICS_HEADER.get(k).map_or_else(|| format!("metrics column {k}"), |h| h.to_string()));
+        }
+        let rows = self.walls.iter().map(|r| (r, WALLS_HEADER)).chain(self.force.iter().map(|r| (r, FORCE_HEADER)));
+        for (row, header) in rows {
+            if let Some(k) = row.iter().position(bad) {
+                return Some(format!("{} of wall `{}`", header.get(k).copied().unwrap_or("a column"), row[2]));
+            }
+        }
+        None
+    }
+
     /// Appends the rows to the tables; returns the named values.
     pub(super) fn record(self, out: &mut Outputs) -> Vec<(String, f64)> {
         out.metrics.push(self.metrics);

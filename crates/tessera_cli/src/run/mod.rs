@@ -167,6 +167,7 @@ fn drive<const D: usize>(
     let (mut phase_index, mut phase_start_step, mut phase_start_time, mut previous_wall_time) = (0, 0, 0.0, 0.0);
     let mut resumed_mid_phase = false;
     let mut phase_log: Vec<Value> = Vec::new();
+    let mut initial_failure = None;
     if let Some(cp) = &checkpoint {
         (phase_index, phase_start_step, phase_start_time) = (cp.phase, cp.phase_start_step, cp.phase_start_time);
         previous_wall_time = cp.wall_time_s;
@@ -174,9 +175,15 @@ fn drive<const D: usize>(
         resumed_mid_phase = true;
         tracing::info!(step = cp.state.step, "resumed from checkpoint");
     } else {
-        measure(sim, walls, &plan.phases[0].name).record(&mut out);
-        if plan.frames.is_some() {
-            write_frame(sim, &mut out)?;
+        let m = measure(sim, walls, &plan.phases[0].name);
+        match m.non_finite() {
+            Some(what) => initial_failure = Some(Failure::not_finite(&what, sim.clock())),
+            None => {
+                m.record(&mut out);
+                if plan.frames.is_some() {
+                    write_frame(sim, &mut out)?;
+                }
+            }
         }
     }
 
@@ -185,11 +192,11 @@ fn drive<const D: usize>(
     // the step as the run starts (or resumes); each phase's own is in `phases`
     let dt = sim.dt();
     let bar = progress_bar(options.progress, expected, sim.clock().step);
-    let mut failure: Option<SimError> = None;
+    let mut failure: Option<Failure> = initial_failure;
     let (mut last_log, first_step) = (Instant::now(), sim.clock().step);
     let mut interrupted = false;
 
-    'phases: while phase_index < plan.phases.len() {
+    'phases: while failure.is_none() && phase_index < plan.phases.len() {
         let phase = &plan.phases[phase_index];
         if !resumed_mid_phase {
             for (w, v) in &phase.wall_velocities {
@@ -234,12 +241,16 @@ fn drive<const D: usize>(
             }
             let before = clock.time;
             if let Err(e) = sim.step() {
-                failure = Some(e);
+                failure = Some(Failure::Sim(e));
                 break 'phases;
             }
             let clock = sim.clock();
             if plan.metrics.due(clock.step, before, clock.time) {
                 let m = measure(sim, walls, &phase.name);
+                if let Some(what) = m.non_finite() {
+                    failure = Some(Failure::not_finite(&what, clock));
+                    break 'phases;
+                }
                 free_watch.check(&m.ties, clock.time, clock.step);
                 m.record(&mut out);
             }
@@ -281,12 +292,31 @@ fn drive<const D: usize>(
                 }
             }
         };
+        let clock = sim.clock();
+        if let Some(c) = phase.stop.compression.as_ref().filter(|_| stopped_by == "compression") {
+            let reached = travel(sim, &walls[c.wall], c.wall) / c.reference_length;
+            if reached > c.strain * (1.0 + OVERSHOOT) {
+                failure = Some(Failure::Result(format!(
+                    "protocol[{phase_index}].stop.compression: phase `{}` ended at strain {reached:.4e}, past its \
+                     target {:.4e} by more than {:.0}%: one step moves the wall too far (step {:.4e} s); lower \
+                     the wall's speed or the step",
+                    phase.name,
+                    c.strain,
+                    OVERSHOOT * 100.0,
+                    sim.dt()
+                )));
+                break 'phases;
+            }
+        }
+        let at_end = measure(sim, walls, &phase.name);
+        if let Some(what) = at_end.non_finite() {
+            failure = Some(Failure::not_finite(&what, clock));
+            break 'phases;
+        }
         if plan.images_at_phase_ends {
             write_picture(sim, plan, &dir.join(format!("images/{}.png", phase.name)))?;
         }
-        let clock = sim.clock();
-        let at_end: serde_json::Map<String, Value> =
-            measure(sim, walls, &phase.name).named.into_iter().map(|(k, v)| (k, json!(v))).collect();
+        let at_end: serde_json::Map<String, Value> = at_end.named.into_iter().map(|(k, v)| (k, json!(v))).collect();
         phase_log.push(json!({
             "name": phase.name,
             "end_step": clock.step,
@@ -318,11 +348,12 @@ fn drive<const D: usize>(
     // the final state (the last good one when the run went unstable)
     let last_phase = plan.phases.get(phase_index.min(plan.phases.len() - 1)).map_or("", |p| p.name.as_str());
     let last = measure(sim, walls, last_phase);
-    let finals = last.named.clone();
-    if out.metrics.rows().last().is_none_or(|r| r[1] != clock.step.to_string()) {
+    let finite = last.non_finite().is_none();
+    let finals: Vec<(String, f64)> = last.named.iter().filter(|(_, v)| v.is_finite()).cloned().collect();
+    if finite && out.metrics.rows().last().is_none_or(|r| r[1] != clock.step.to_string()) {
         last.record(&mut out);
     }
-    if plan.frames.is_some() && out.frames.last().is_none_or(|f| f.0 != clock.time) {
+    if finite && plan.frames.is_some() && out.frames.last().is_none_or(|f| f.0 != clock.time) {
         write_frame(sim, &mut out)?;
     }
     write_picture(sim, plan, &dir.join("final.png"))?;
@@ -366,7 +397,10 @@ fn drive<const D: usize>(
             times.stages().map(|(set, d)| (format!("{set:?}").to_lowercase(), json!(d.as_secs_f64()))).collect();
         summary["stage_seconds"] = serde_json::Value::Object(stages);
     }
-    if let Some(SimError::Unstable(e)) = &failure {
+    if let Some(Failure::Result(message)) = &failure {
+        summary["error"] = json!({ "message": message, "step": clock.step, "time_s": clock.time });
+    }
+    if let Some(Failure::Sim(SimError::Unstable(e))) = &failure {
         summary["error"] = json!({
             "message": e.to_string(),
             "step": e.step,
@@ -381,8 +415,10 @@ fn drive<const D: usize>(
     let summary_path = dir.join("summary.json");
     write_atomic(&summary_path, serde_json::to_string_pretty(&summary).unwrap_or_default().as_bytes())
         .map_err(|e| io(&summary_path, e))?;
-    if let Some(SimError::Unstable(e)) = failure {
-        return Err(CliError::Unstable(e.to_string()));
+    match failure {
+        Some(Failure::Sim(SimError::Unstable(e))) => return Err(CliError::Unstable(e.to_string())),
+        Some(Failure::Result(message)) => return Err(CliError::Unstable(message)),
+        None => {}
     }
     if interrupted {
         return Err(CliError::Other(format!(
@@ -406,6 +442,29 @@ fn progress_bar(enabled: bool, total: u64, position: u64) -> indicatif::Progress
     }
     bar.set_position(position);
     bar
+}
+
+/// How far past its target strain a compression phase may end (one step's
+/// travel of the wall, at any sound speed and step, is far less).
+const OVERSHOOT: Real = 0.01;
+
+/// Why a run ended before its protocol did.
+enum Failure {
+    /// A step failed (the simulation went unstable).
+    Sim(SimError),
+    /// A result the run would report is wrong: not finite, or a phase that
+    /// overshot its stop. The message says which, where and when.
+    Result(String),
+}
+
+impl Failure {
+    fn not_finite(what: &str, clock: tessera_sim::Clock) -> Self {
+        Self::Result(format!(
+            "{what} is not finite at step {} (t = {:.4e} s): the state is no longer physical, so the run stops \
+             before writing it",
+            clock.step, clock.time
+        ))
+    }
 }
 
 /// Flushes the outputs, then saves where the run stands beside them.

@@ -111,6 +111,17 @@ impl Outputs {
 
 pub(super) fn write_frame<const D: usize>(sim: &mut Sim<D, PaperLaw>, out: &mut Outputs) -> Result<(), CliError> {
     let frame = observe::frame(sim);
+    let finite3 = |v: &[[f64; 3]]| v.iter().all(|x| x.iter().all(|c| c.is_finite()));
+    let finite = finite3(&frame.position)
+        && finite3(&frame.velocity)
+        && finite3(&frame.force)
+        && frame.radius.iter().chain(&frame.contact_force).all(|r| r.is_finite());
+    if !finite {
+        return Err(CliError::Unstable(format!(
+            "a particle's state is not finite at step {}: the frame is not written",
+            sim.clock().step
+        )));
+    }
     record_cells(sim, &frame, out);
     let name = frame_name(out.frames.len());
     let path = out.dir.join(&name);
