@@ -27,6 +27,7 @@ mod format;
 mod load;
 mod presets;
 mod rules;
+mod strict_json;
 
 pub use build::{
     CompressionStop, Interval, MAX_PARTICLES, PhaseStop, Plan, Prepared, PreparedPhase, kinds, prepare, prepare_with,
@@ -37,6 +38,7 @@ pub use format::*;
 pub use load::{apply_set, load_scene, scene_from_value};
 pub use presets::{Material, material, materials};
 pub use rules::{InstallRule, InstallTyped, RuleRegistry, acts_on, kind_named, rule_params};
+pub use strict_json::parse_strict_json;
 
 /// The JSON Schema of the scene format, for editors and `tessera schema`.
 pub fn schema() -> serde_json::Value {

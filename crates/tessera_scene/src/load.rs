@@ -5,8 +5,8 @@ use serde_json::Value;
 
 use crate::{SCENE_VERSION, Scene, SceneError};
 
-/// Parses scene text, applies `PATH=VALUE` overrides in order, and reads the
-/// typed scene.
+/// Parses scene text (a key given twice in one object is an error), applies
+/// `PATH=VALUE` overrides in order, and reads the typed scene.
 ///
 /// ```
 /// let text = r#"{"version": 1, "dimension": 2, "protocol": [{"name": "relax", "stop": {"steps": 10}}]}"#;
@@ -16,7 +16,7 @@ use crate::{SCENE_VERSION, Scene, SceneError};
 /// assert!(bad.to_string().starts_with("dimension: invalid type"));
 /// ```
 pub fn load_scene(text: &str, sets: &[String]) -> Result<Scene, SceneError> {
-    let mut value: Value = serde_json::from_str(text).map_err(|e| {
+    let mut value: Value = crate::parse_strict_json(text).map_err(|e| {
         SceneError::message("", format!("not valid JSON (line {}, column {}): {e}", e.line(), e.column()))
     })?;
     for assignment in sets {
@@ -136,7 +136,12 @@ pub fn apply_set(root: &mut Value, assignment: &str) -> Result<(), SceneError> {
     let steps = parse_path(path).ok_or_else(|| {
         SceneError::new("--set", path, "expected a path such as walls[1].velocity or kinds.set.C.drag")
     })?;
-    let value: Value = serde_json::from_str(text.trim()).unwrap_or_else(|_| Value::String(text.trim().to_string()));
+    let value: Value = match serde_json::from_str::<Value>(text.trim()) {
+        // JSON, read again strictly: a key twice in the value is refused
+        Ok(_) => crate::parse_strict_json(text.trim())
+            .map_err(|e| SceneError::message(format!("--set {path}"), e.to_string()))?,
+        Err(_) => Value::String(text.trim().to_string()),
+    };
     let mut node = root;
     let mut walked = String::new();
     for step in &steps {
