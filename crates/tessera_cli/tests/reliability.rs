@@ -458,3 +458,118 @@ fn results_that_are_not_finite_end_the_run_and_are_never_written() {
         }
     }
 }
+
+/// Class 13: a key given twice in one object of a scene, a `--set` value or
+/// a sweep file is refused (exit 2) with the key's path, where JSON readers
+/// commonly keep the last.
+#[test]
+fn duplicate_keys_are_refused_by_name() {
+    let tmp = tempfile::tempdir().unwrap();
+    let twice = SMALL_SCENE.replace(r#""dimension": 2,"#, r#""dimension": 2, "dimension": 3,"#);
+    let scene = write_scene(tmp.path(), "twice.json", &twice);
+    let out = tessera().args(["check", scene.to_str().unwrap()]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("dimension: appears twice"));
+    let nested = SMALL_SCENE.replace(r#""name": "plate","#, r#""name": "plate", "name": "top","#);
+    let scene = write_scene(tmp.path(), "nested.json", &nested);
+    let out = tessera().args(["check", scene.to_str().unwrap()]).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("walls[1].name: appears twice"));
+
+    let scene = write_scene(tmp.path(), "small.json", SMALL_SCENE);
+    let out = tessera()
+        .args(["check", scene.to_str().unwrap(), "--set", r#"law={"reading":"paper2015","reading":"x"}"#])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("reading: appears twice"));
+
+    let sweep = tmp.path().join("sweep.json");
+    let text =
+        format!(r#"{{"version": 1, "name": "s", "name": "t", "scene": "{}", "seeds": [1, 2]}}"#, scene.display());
+    fs::write(&sweep, text).unwrap();
+    let plan = tmp.path().join("plan");
+    let out = tessera().args(["sweep", sweep.to_str().unwrap(), "--plan", plan.to_str().unwrap()]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("name: appears twice"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Class 7: a sweep axis (or fixed override) over `seed`, which each run's
+/// own seed would replace, is refused, pointing to `seeds`.
+#[test]
+fn a_sweep_over_seed_is_refused_for_seeds() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = write_scene(tmp.path(), "small.json", SMALL_SCENE);
+    for body in [r#""grid": [{"path": "seed", "values": [1, 2, 3]}]"#, r#""sets": ["seed=4"]"#] {
+        let sweep = tmp.path().join("sweep.json");
+        fs::write(&sweep, format!(r#"{{"version": 1, "scene": "{}", {body}}}"#, scene.display())).unwrap();
+        let plan = tmp.path().join("plan");
+        let out = tessera().args(["sweep", sweep.to_str().unwrap(), "--plan", plan.to_str().unwrap()]).output();
+        let out = out.unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains("`seeds`"), "{stderr}");
+        assert!(!plan.exists());
+    }
+}
+
+/// Class 8: nothing from a sweep file reaches `sweep.sbatch` but values of
+/// the forms Slurm reads. A name with a newline is refused, and so are Slurm
+/// settings that are not times, sizes or counts; the `#SBATCH` lines come
+/// first, where sbatch reads them; the script, run by hand, runs its task,
+/// and run again leaves a finished run as it is.
+#[test]
+fn nothing_from_a_sweep_file_runs_in_its_script() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = write_scene(tmp.path(), "small.json", SMALL_SCENE);
+    let bad = [
+        (r#""name": "x\ntouch /tmp/owned""#, "name"),
+        (r#""name": "ok", "slurm": {"time": "1:00\ntouch x"}"#, "slurm.time"),
+        (r#""name": "ok", "slurm": {"mem": "4G; touch x"}"#, "slurm.mem"),
+        (r#""name": "ok", "slurm": {"signal_lead_s": 0}"#, "slurm.signal_lead_s"),
+    ];
+    for (k, (fields, needle)) in bad.iter().enumerate() {
+        let sweep = tmp.path().join(format!("bad{k}.json"));
+        fs::write(&sweep, format!(r#"{{"version": 1, "scene": "{}", {fields}}}"#, scene.display())).unwrap();
+        let plan = tmp.path().join(format!("plan{k}"));
+        let out = tessera().args(["sweep", sweep.to_str().unwrap(), "--plan", plan.to_str().unwrap()]).output();
+        let out = out.unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{fields}: {stderr}");
+        assert!(stderr.contains(needle), "{fields}: {stderr}");
+    }
+    let sweep = tmp.path().join("good.json");
+    let slurm = r#""slurm": {"time": "2-00:00:00", "mem": "8G", "signal_lead_s": 120}"#;
+    let text =
+        format!(r#"{{"version": 1, "name": "it's $(x)", "scene": "{}", "seeds": [7], {slurm}}}"#, scene.display());
+    fs::write(&sweep, text).unwrap();
+    let plan = tmp.path().join("plan");
+    let out = tessera().args(["sweep", sweep.to_str().unwrap(), "--plan", plan.to_str().unwrap()]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let script = fs::read_to_string(plan.join("sweep.sbatch")).unwrap();
+    let lines: Vec<&str> = script.lines().collect();
+    let first_command = lines.iter().skip(1).position(|l| !l.starts_with('#')).unwrap() + 1;
+    let last_sbatch = lines.iter().rposition(|l| l.starts_with("#SBATCH")).unwrap();
+    assert!(last_sbatch < first_command, "an #SBATCH line after a command is ignored:\n{script}");
+    for wanted in ["#SBATCH --time=2-00:00:00", "#SBATCH --mem=8G", "#SBATCH --signal=B:TERM@120"] {
+        assert!(lines.contains(&wanted), "{wanted} missing:\n{script}");
+    }
+    let by_hand = || {
+        Command::new("bash")
+            .arg("sweep.sbatch")
+            .current_dir(&plan)
+            .env("SLURM_ARRAY_TASK_ID", "0")
+            .env("TESSERA", env!("CARGO_BIN_EXE_tessera"))
+            .output()
+            .unwrap()
+    };
+    let first = by_hand();
+    assert_eq!(first.status.code(), Some(0), "{}", String::from_utf8_lossy(&first.stderr));
+    assert_eq!(json(&plan.join("runs/run_000/summary.json"))["status"], "done");
+    let again = by_hand();
+    assert_eq!(again.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&again.stdout).contains("run_000 is done"));
+}

@@ -8,7 +8,7 @@ use std::{fs, path::Path};
 use serde::{Deserialize, Serialize};
 use tessera_io::write_atomic;
 
-use super::spec::{self, PlannedRun, SweepSpec};
+use super::spec::{self, PlannedRun, SlurmOptions, SweepSpec};
 use crate::error::{CliError, io};
 
 /// The plan's file name inside the sweep directory.
@@ -49,6 +49,9 @@ pub struct Plan {
     pub columns: usize,
     /// Every run, in order.
     pub runs: Vec<PlannedRun>,
+    /// What `sweep.sbatch` asks Slurm for.
+    #[serde(default)]
+    pub slurm: SlurmOptions,
 }
 
 impl Plan {
@@ -96,6 +99,7 @@ pub fn write(sweep_file: &Path, spec: &SweepSpec, dir: &Path) -> Result<Plan, Cl
         seeds: runs.iter().map(|r| r.seed).take(spec.seeds.len().max(1)).collect(),
         columns: last * spec.seeds.len().max(1),
         runs,
+        slurm: spec.slurm.clone(),
     };
     for (run, text) in plan.runs.iter().zip(&scenes) {
         let path = dir.join(Plan::scene_of(run));
@@ -126,33 +130,61 @@ pub fn read(dir: &Path) -> Result<Plan, CliError> {
     Ok(plan)
 }
 
-/// The job-array script: task `i` runs `scenes/run_i.json` into `runs/run_i`.
-/// Submitted from the sweep directory; `TESSERA` names the binary.
+/// Text for a comment line of the script: a control character (a newline
+/// would end the comment, and the next line would run) shown as `?`.
+fn comment_text(text: &str) -> String {
+    text.chars().map(|c| if c.is_control() { '?' } else { c }).collect()
+}
+
+/// The job-array script: task `i` runs `scenes/run_i.json` into `runs/run_i`,
+/// or resumes `runs/run_i` where a checkpoint is there (a task that met its
+/// time limit, submitted again). Submitted from the sweep directory;
+/// `TESSERA` names the binary. The `#SBATCH` lines come first, where sbatch
+/// reads them; every value in them was checked when the sweep was read.
 fn slurm_script(plan: &Plan) -> String {
     let width = plan.runs.first().map_or(3, |r| r.id.len() - "run_".len());
     let job = if plan.name.is_empty() { "tessera-sweep".to_string() } else { format!("tessera-{}", plan.name) };
     let job: String =
         job.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+    let slurm = &plan.slurm;
     format!(
         r#"#!/bin/bash
+#SBATCH --job-name={job}
+#SBATCH --array=0-{last}
+#SBATCH --cpus-per-task={cpus}
+#SBATCH --time={time}
+#SBATCH --mem={mem}
+#SBATCH --signal=B:TERM@{lead}
+#SBATCH --output=logs/%x-%a.out
 # The sweep `{name}`: {n} runs of {scene}, one per array task.
 # Submit it from this directory, then gather the results:
 #   cd <this directory> && sbatch sweep.sbatch
 #   tessera sweep --collect <this directory>
 # Set TESSERA to the tessera binary if it is not on PATH; each task uses
 # --cpus-per-task threads (results do not depend on the thread count).
-#SBATCH --job-name={job}
-#SBATCH --array=0-{last}
-#SBATCH --cpus-per-task=1
-#SBATCH --output=logs/%x-%a.out
+# {lead} s before the time limit Slurm sends SIGTERM: the run writes its
+# checkpoint and summary (status interrupted); submitting the script again
+# resumes every run that has a checkpoint; a finished run is left as it is.
 set -euo pipefail
 TESSERA="${{TESSERA:-tessera}}"
 RUN=$(printf 'run_%0{width}d' "$SLURM_ARRAY_TASK_ID")
-exec "$TESSERA" run "scenes/$RUN.json" --out "runs/$RUN" --threads "${{SLURM_CPUS_PER_TASK:-1}}"
+THREADS="${{SLURM_CPUS_PER_TASK:-1}}"
+if [ -f "runs/$RUN/summary.json" ] && grep -q '"status": "done"' "runs/$RUN/summary.json"; then
+  echo "$RUN is done"
+  exit 0
+fi
+if [ -f "runs/$RUN/checkpoint.json" ]; then
+  exec "$TESSERA" run --resume "runs/$RUN" --threads "$THREADS"
+fi
+exec "$TESSERA" run "scenes/$RUN.json" --out "runs/$RUN" --threads "$THREADS"
 "#,
-        name = plan.name,
+        name = comment_text(&plan.name),
         n = plan.runs.len(),
-        scene = plan.scene_file,
+        scene = comment_text(&plan.scene_file),
         last = plan.runs.len().saturating_sub(1),
+        cpus = slurm.cpus_per_task,
+        time = slurm.time,
+        mem = slurm.mem,
+        lead = slurm.signal_lead_s,
     )
 }

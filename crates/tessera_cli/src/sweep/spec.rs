@@ -32,6 +32,82 @@ pub struct SweepSpec {
     /// Seeds; every grid point runs once per seed (none: the scene's seed).
     #[serde(default)]
     pub seeds: Vec<u64>,
+    /// What `sweep.sbatch` asks Slurm for.
+    #[serde(default)]
+    pub slurm: SlurmOptions,
+}
+
+/// What each task of `sweep.sbatch` asks Slurm for.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SlurmOptions {
+    /// The time limit of each task (`--time`), e.g. `24:00:00` or `2-00:00:00`.
+    #[serde(default = "default_time")]
+    pub time: String,
+    /// The memory of each task (`--mem`), e.g. `4G`.
+    #[serde(default = "default_mem")]
+    pub mem: String,
+    /// Seconds before the time limit at which Slurm sends SIGTERM
+    /// (`--signal=B:TERM@N`): the run then stops at the end of its step and
+    /// writes its checkpoint and summary.
+    #[serde(default = "default_signal_lead")]
+    pub signal_lead_s: u32,
+    /// Threads per task (`--cpus-per-task`).
+    #[serde(default = "default_cpus")]
+    pub cpus_per_task: u32,
+}
+
+fn default_time() -> String {
+    "24:00:00".into()
+}
+
+fn default_mem() -> String {
+    "4G".into()
+}
+
+fn default_signal_lead() -> u32 {
+    300
+}
+
+fn default_cpus() -> u32 {
+    1
+}
+
+impl Default for SlurmOptions {
+    fn default() -> Self {
+        Self {
+            time: default_time(),
+            mem: default_mem(),
+            signal_lead_s: default_signal_lead(),
+            cpus_per_task: default_cpus(),
+        }
+    }
+}
+
+impl SlurmOptions {
+    /// Checks every value against the form Slurm reads, so that none can
+    /// carry anything else into the script; names the field.
+    fn check(&self) -> Result<(), (String, String)> {
+        let digits = |s: &str| !s.is_empty() && s.chars().all(|c| c.is_ascii_digit());
+        // minutes, MM:SS, HH:MM:SS, D-HH, D-HH:MM or D-HH:MM:SS
+        let (days, clock) = self.time.split_once('-').map_or((None, self.time.as_str()), |(d, c)| (Some(d), c));
+        let parts: Vec<&str> = clock.split(':').collect();
+        let time_ok = days.is_none_or(digits) && parts.len() <= 3 && parts.iter().all(|p| digits(p));
+        if !time_ok {
+            return Err(("slurm.time".into(), format!("{:?}: expected minutes, HH:MM:SS or D-HH:MM:SS", self.time)));
+        }
+        let number = self.mem.trim_end_matches(['K', 'M', 'G', 'T']);
+        if !digits(number) || self.mem.len() > number.len() + 1 {
+            return Err(("slurm.mem".into(), format!("{:?}: expected a size such as 4G or 500M", self.mem)));
+        }
+        if !(1..=65_535).contains(&self.signal_lead_s) {
+            return Err(("slurm.signal_lead_s".into(), format!("{}: must be 1 to 65535", self.signal_lead_s)));
+        }
+        if self.cpus_per_task == 0 {
+            return Err(("slurm.cpus_per_task".into(), "0: must be at least 1".into()));
+        }
+        Ok(())
+    }
 }
 
 /// One axis: the scene paths it sets and the values it takes.
@@ -115,13 +191,26 @@ pub fn read(path: &Path) -> Result<SweepSpec, CliError> {
     let bad = |field: &str, message: String| CliError::BadInput(format!("{}: {field}: {message}", path.display()));
     let text = std::fs::read_to_string(path)
         .map_err(|e| CliError::BadInput(format!("{}: cannot read the sweep ({e})", path.display())))?;
-    let value: Value = serde_json::from_str(&text).map_err(|e| bad("", format!("not valid JSON ({e})")))?;
+    let value: Value = tessera_scene::parse_strict_json(&text).map_err(|e| bad("", format!("not valid JSON ({e})")))?;
     let spec: SweepSpec = serde_path_to_error::deserialize(value).map_err(|e| {
         let field = e.path().to_string();
         bad(&field, e.into_inner().to_string())
     })?;
     if spec.version != 1 {
         return Err(bad("version", format!("{}: this build reads version 1", spec.version)));
+    }
+    if let Some(c) = spec.name.chars().find(|c| c.is_control()) {
+        return Err(bad("name", format!("{:?}: holds the control character {c:?}", spec.name)));
+    }
+    if let Some(c) = spec.scene.to_string_lossy().chars().find(|c| c.is_control()) {
+        return Err(bad("scene", format!("{:?}: holds the control character {c:?}", spec.scene)));
+    }
+    spec.slurm.check().map_err(|(field, message)| bad(&field, message))?;
+    if let Some(j) = spec.sets.iter().position(|s| s.split_once('=').is_some_and(|(p, _)| p.trim() == "seed")) {
+        return Err(bad(
+            &format!("sets[{j}]"),
+            "seed: list the seeds in `seeds` instead (each run's seed replaces the scene's)".into(),
+        ));
     }
     let mut runs: usize = spec.seeds.len().max(1);
     for (i, axis) in spec.grid.iter().enumerate() {
@@ -134,6 +223,12 @@ pub fn read(path: &Path) -> Result<SweepSpec, CliError> {
         }
         if let Some(p) = paths.iter().find(|p| p.is_empty() || p.contains('=')) {
             return Err(bad(&format!("grid[{i}].path"), format!("{p:?}: must be a field path")));
+        }
+        if paths.iter().any(|p| p.trim() == "seed") {
+            return Err(bad(
+                &format!("grid[{i}].path"),
+                "\"seed\": list the seeds in `seeds` instead (each run's seed replaces the scene's)".into(),
+            ));
         }
         if let Paths::Many(_) = axis.path {
             for (j, v) in axis.values.iter().enumerate() {
