@@ -1156,7 +1156,11 @@ fn random_region<const D: usize>(
 ) -> Result<Vec<Vector<D>>, usize> {
     use std::collections::HashMap;
     let mut rng = rng::stream(seed, stream, 0, RANDOM_BOX);
-    let cell = d_min.max(Real::MIN_POSITIVE);
+    // buckets of at least d_min (neighbours within it lie in adjacent ones),
+    // and no finer than a millionth of the region, so that a tiny or zero
+    // d_min neither overflows the keys nor puts every point in one bucket
+    let extent = (0..D).map(|d| max[d] - min[d]).fold(0.0, Real::max);
+    let cell = d_min.max(extent * 1e-6).max(Real::MIN_POSITIVE);
     let key = |x: &Vector<D>| -> [i64; 3] {
         let mut k = [0i64; 3];
         for d in 0..D {
@@ -1172,7 +1176,8 @@ fn random_region<const D: usize>(
         let k = key(&x);
         let mut free = inside(&x);
         'search: for dx in -1..=1i64 {
-            if !free {
+            // a zero d_min keeps every point inside: nothing to compare
+            if !free || d_min <= 0.0 {
                 break;
             }
             for dy in -1..=1i64 {
@@ -1203,6 +1208,27 @@ fn random_region<const D: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A zero or tiny minimum distance is honoured without every point
+    /// falling into one bucket (which made placement quadratic: 100 000
+    /// particles took 30 s) or the bucket keys overflowing.
+    #[test]
+    fn random_placement_with_a_tiny_or_zero_minimum_distance_stays_linear_and_exact() {
+        let region = (Vector::<2>::zeros(), Vector::<2>::new(1e-4, 1e-4));
+        let placed = random_region::<2>(3, 0, region, |_| true, 100_000, 0.0).unwrap();
+        assert_eq!(placed.len(), 100_000);
+        for d_min in [1e-15, 1e-300] {
+            let placed = random_region::<2>(3, 0, region, |_| true, 2_000, d_min).unwrap();
+            for (i, a) in placed.iter().enumerate() {
+                assert!(placed[i + 1..].iter().all(|b| (a - b).norm() >= d_min));
+            }
+        }
+        // d_min above a millionth of the region: the buckets are d_min, as before
+        let placed = random_region::<2>(3, 0, region, |_| true, 500, 2e-6).unwrap();
+        for (i, a) in placed.iter().enumerate() {
+            assert!(placed[i + 1..].iter().all(|b| (a - b).norm() >= 2e-6));
+        }
+    }
 
     fn paper_cell_scene(seed: u64) -> Scene {
         let text = r#"{
