@@ -87,43 +87,6 @@ impl BenchReport {
     }
 }
 
-/// Bytes a particle of a workload holds at the run's peak, rounded up: the
-/// peaks measured under GNU time are at most 887 bytes a particle (W2 at
-/// 1e5; W1 at 1e6, 504), `docs/performance.md`.
-const PEAK_BYTES_PER_PARTICLE: u64 = 1024;
-
-/// The memory this machine has available now, bytes (Linux's
-/// `MemAvailable`); `None` where it cannot be read.
-fn available_memory() -> Option<u64> {
-    std::fs::read_to_string("/proc/meminfo").ok().as_deref().and_then(mem_available)
-}
-
-/// `MemAvailable` of a `/proc/meminfo` text, bytes.
-fn mem_available(meminfo: &str) -> Option<u64> {
-    let line = meminfo.lines().find_map(|l| l.strip_prefix("MemAvailable:"))?;
-    let kib: u64 = line.trim().strip_suffix("kB")?.trim().parse().ok()?;
-    Some(kib.saturating_mul(1024))
-}
-
-/// Refuses a workload of `n` particles that would not fit in the memory
-/// `available` (none known: no check): a run past it would swap or be
-/// killed, or fail to allocate, instead of saying why.
-fn fits_in_memory(n: usize, available: Option<u64>) -> Result<(), CliError> {
-    let need = (n as u64).saturating_mul(PEAK_BYTES_PER_PARTICLE);
-    match available {
-        Some(available) if need > available => {
-            let gib = |bytes: u64| bytes as Real / (1u64 << 30) as Real;
-            Err(CliError::BadInput(format!(
-                "--n: {n} particles need about {:.1} GiB at the run's peak ({PEAK_BYTES_PER_PARTICLE} bytes a \
-                 particle), more than the {:.1} GiB this machine has available",
-                gib(need),
-                gib(available)
-            )))
-        }
-        _ => Ok(()),
-    }
-}
-
 /// Runs the workload.
 pub fn bench(options: &BenchOptions) -> Result<BenchReport, CliError> {
     let w = Workload::from_name(&options.workload).ok_or_else(|| {
@@ -136,7 +99,7 @@ pub fn bench(options: &BenchOptions) -> Result<BenchReport, CliError> {
     if options.n < 2 || !options.n.is_multiple_of(2) {
         return Err(CliError::BadInput(format!("--n: must be even and at least 2, got {}", options.n)));
     }
-    fits_in_memory(options.n, available_memory())?;
+    crate::memory::fits(options.n, crate::memory::available(), "--n")?;
     let lattice = workload::lattice(options.n)
         .ok_or_else(|| CliError::BadInput(format!("--n: no lattice of {} particles", options.n)))?;
     let boundary = Boundary::Periodic {
@@ -211,33 +174,4 @@ fn in_cutoff<L: PairLaw>(sim: &mut Sim<2, L>, w: Workload, boundary: &Boundary<2
     };
     let largest = 2.0 * workload::class_radius(workload::CLASSES - 1) + w.range();
     VerletList::count_in(&x, largest, 0.0, boundary, |i, j| Some(r[i] + r[j] + w.range()))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_available_memory_is_read_from_meminfo() {
-        let meminfo = "MemTotal:       16316412 kB\nMemFree:         1200000 kB\nMemAvailable:    8000000 kB\n";
-        assert_eq!(mem_available(meminfo), Some(8_000_000 * 1024));
-        assert_eq!(mem_available("MemTotal: 5 kB\n"), None);
-        assert_eq!(mem_available("MemAvailable: lots\n"), None);
-    }
-
-    /// A workload is refused past the memory available, with the field, the
-    /// value and both sizes in the message, and run where no size is known.
-    #[test]
-    fn a_workload_past_the_available_memory_is_bad_input() {
-        let gib = 1u64 << 30;
-        assert!(fits_in_memory(1_000_000, Some(2 * gib)).is_ok());
-        let e = fits_in_memory(4_000_000, Some(2 * gib)).unwrap_err();
-        assert_eq!(e.exit_code(), 2);
-        assert_eq!(
-            e.to_string(),
-            "--n: 4000000 particles need about 3.8 GiB at the run's peak (1024 bytes a particle), \
-             more than the 2.0 GiB this machine has available"
-        );
-        assert!(fits_in_memory(usize::MAX, None).is_ok());
-    }
 }

@@ -27,6 +27,7 @@ pub fn check(path: &Path, sets: &[String], seed: Option<u64>) -> Result<String, 
 
 fn report<const D: usize>(scene: &Scene) -> Result<String, CliError> {
     let prepared = tessera_scene::prepare_with::<D>(scene, &crate::registry::rules::<D>())?;
+    crate::memory::scene_fits(prepared.plan.particle_count, scene.numerics.resolution)?;
     let (mut sim, plan) = prepared.build()?;
     let mut counts = vec![0usize; sim.kinds().len()];
     for p in sim.particles() {

@@ -9,6 +9,7 @@
 mod bench;
 mod check;
 mod error;
+mod memory;
 mod observe;
 mod registry;
 mod render;

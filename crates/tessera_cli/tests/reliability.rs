@@ -573,3 +573,49 @@ fn nothing_from_a_sweep_file_runs_in_its_script() {
     assert_eq!(again.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&again.stdout).contains("run_000 is done"));
 }
+
+/// Class 10: a rule that makes particles without bound (a growth rate of
+/// 1e300) ends the run as unstable when it passes `numerics.max_particles`
+/// (or half the memory available), naming the count, instead of running
+/// the machine out of memory; a scene too large for the memory is refused
+/// before it is built.
+#[test]
+fn runaway_growth_and_scenes_past_the_memory_end_with_the_count_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/round_cell.json");
+    let out = tmp.path().join("grown");
+    let result = tessera()
+        .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "1"])
+        .args(["--set", "rules[0].params.rate=1e300", "--set", r#"rules[0].params.targets={"C":100000000,"N":37}"#])
+        .args(["--set", "numerics.max_particles=4000", "--set", "outputs.frames=null"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("grew to") && stderr.contains("numerics.max_particles = 4000"), "{stderr}");
+    assert_eq!(json(&out.join("summary.json"))["status"], "unstable");
+
+    let small = write_scene(tmp.path(), "small.json", SMALL_SCENE);
+    let too_many =
+        tessera().args(["check", small.to_str().unwrap(), "--set", "numerics.max_particles=0"]).output().unwrap();
+    assert_eq!(too_many.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&too_many.stderr).contains("numerics.max_particles"));
+}
+
+/// Class 15: two phases with one name (which would share
+/// `images/<phase>.png` and the summary's phase metrics) are refused, and a
+/// builder that fails only once resampled names the resolution.
+#[test]
+fn phase_names_are_unique_and_a_resampled_builder_names_the_resolution() {
+    let tmp = tempfile::tempdir().unwrap();
+    let small = write_scene(tmp.path(), "small.json", SMALL_SCENE);
+    let twice = tessera().args(["check", small.to_str().unwrap(), "--set", r#"protocol[1].name="relax""#]).output();
+    let twice = twice.unwrap();
+    assert_eq!(twice.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&twice.stderr).contains("protocol[1].name: is protocol[0]'s name too"));
+    let fig8 = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/round_cell_compression_fig8.json");
+    let coarse = tessera().args(["check", fig8.to_str().unwrap(), "--set", "numerics.resolution=1e-9"]).output();
+    let coarse = coarse.unwrap();
+    assert_eq!(coarse.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&coarse.stderr).contains("numerics.resolution = 0.000000001"));
+}

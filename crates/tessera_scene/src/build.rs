@@ -524,6 +524,9 @@ pub fn prepare_with<const D: usize>(scene: &Scene, rules: &RuleRegistry<D>) -> R
     };
     positive("numerics.time_step.overlap_cap", ts.overlap_cap)?;
     positive("numerics.max_step_fraction", numerics.max_step_fraction)?;
+    if numerics.max_particles == 0 || numerics.max_particles > MAX_PARTICLES {
+        return Err(err("numerics.max_particles", numerics.max_particles, format!("must lie in [1, {MAX_PARTICLES}]")));
+    }
     let law = law(&scene.law);
     let mut builder = SimBuilder::<D>::with_law(law, spec)
         .kinds(kinds.clone())

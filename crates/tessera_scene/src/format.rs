@@ -601,6 +601,20 @@ pub struct Numerics {
     /// in a micrometre scene, a mass far too light), unless this is raised.
     #[serde(default = "default_max_steps", skip_serializing_if = "is_default_max_steps")]
     pub max_steps: u64,
+    /// The most particles a run may hold (default and at most 5e7, and no
+    /// more than half of what fits in the memory available): a rule that
+    /// makes particles past it (a growth rate written in the wrong unit)
+    /// ends the run as unstable, naming the count.
+    #[serde(default = "default_max_particles", skip_serializing_if = "is_default_max_particles")]
+    pub max_particles: u64,
+}
+
+fn default_max_particles() -> u64 {
+    crate::MAX_PARTICLES
+}
+
+fn is_default_max_particles(n: &u64) -> bool {
+    *n == crate::MAX_PARTICLES
 }
 
 /// The default of `numerics.max_steps`.
@@ -667,6 +681,7 @@ impl Default for Numerics {
             mass_scale: 1.0,
             resolution: 1.0,
             max_steps: DEFAULT_MAX_STEPS,
+            max_particles: crate::MAX_PARTICLES,
         }
     }
 }

@@ -302,6 +302,12 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         self.world.resource_mut::<crate::rules::CurrentPhase>().0 = name.to_string();
     }
 
+    /// The particles as of the last step (those a rule spawned since count
+    /// from the next).
+    pub fn particle_count(&self) -> usize {
+        self.world.resource::<Packed<D>>().len()
+    }
+
     /// Neighbour-list rebuilds so far.
     pub fn neighbour_rebuilds(&self) -> u64 {
         self.world.resource::<Neighbourhood<D>>().rebuilds

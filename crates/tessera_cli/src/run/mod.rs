@@ -92,6 +92,7 @@ fn run_in<const D: usize>(options: &RunOptions, scene: &Scene, interrupt: &Atomi
     let started = Instant::now();
     let scene_value = serde_json::to_value(scene).map_err(|e| CliError::Other(e.to_string()))?;
     let mut prepared = tessera_scene::prepare_with::<D>(scene, &crate::registry::rules::<D>())?;
+    crate::memory::scene_fits(prepared.plan.particle_count, scene.numerics.resolution)?;
     // the stage clock costs nine clock reads per step (a fraction of a
     // microsecond against steps of milliseconds): every run reports where its
     // time went, in summary.json's `stage_seconds`
@@ -193,6 +194,11 @@ fn drive<const D: usize>(
     let dt = sim.dt();
     let bar = progress_bar(options.progress, expected, sim.clock().step);
     let mut failure: Option<Failure> = initial_failure;
+    // a rule that makes particles without bound is stopped while the memory
+    // still holds a doubling (a division step) more
+    let most_particles = (crate::memory::particles_that_fit(crate::memory::available()) / 2)
+        .min(scene.numerics.max_particles)
+        .min(tessera_scene::MAX_PARTICLES) as usize;
     let (mut last_log, first_step) = (Instant::now(), sim.clock().step);
     let mut interrupted = false;
 
@@ -245,6 +251,17 @@ fn drive<const D: usize>(
                 break 'phases;
             }
             let clock = sim.clock();
+            if sim.particle_count() > most_particles {
+                failure = Some(Failure::Result(format!(
+                    "the scene grew to {} particles by step {}, more than the {most_particles} this run allows \
+                     (numerics.max_particles = {}, and half the memory available): a rule makes particles \
+                     without bound (check its rates and targets)",
+                    sim.particle_count(),
+                    clock.step,
+                    scene.numerics.max_particles
+                )));
+                break 'phases;
+            }
             if plan.metrics.due(clock.step, before, clock.time) {
                 let m = measure(sim, walls, &phase.name);
                 if let Some(what) = m.non_finite() {

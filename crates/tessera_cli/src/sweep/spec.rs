@@ -290,12 +290,13 @@ pub fn expand(spec: &SweepSpec, scene_seed: u64) -> Vec<PlannedRun> {
 pub fn resolved_scene(scene: &Path, run: &PlannedRun) -> Result<String, CliError> {
     let named = |e: CliError| CliError::BadInput(format!("{} ({}): {e}", run.id, run.sets.join(" ")));
     let resolved = scene_io::load(scene, &run.sets, Some(run.seed)).map_err(named)?;
-    let checked = match resolved.dimension {
-        2 => tessera_scene::prepare_with::<2>(&resolved, &crate::registry::rules::<2>()).map(|_| ()),
-        3 => tessera_scene::prepare_with::<3>(&resolved, &crate::registry::rules::<3>()).map(|_| ()),
+    let count = match resolved.dimension {
+        2 => tessera_scene::prepare_with::<2>(&resolved, &crate::registry::rules::<2>()).map(|p| p.plan.particle_count),
+        3 => tessera_scene::prepare_with::<3>(&resolved, &crate::registry::rules::<3>()).map(|p| p.plan.particle_count),
         d => return Err(named(CliError::BadInput(format!("dimension: must be 2 or 3, got {d}")))),
     };
-    checked.map_err(|e| named(e.into()))?;
+    let count = count.map_err(|e| named(e.into()))?;
+    crate::memory::scene_fits(count, resolved.numerics.resolution).map_err(named)?;
     serde_json::to_string_pretty(&resolved).map_err(|e| CliError::Other(e.to_string()))
 }
 
