@@ -594,7 +594,15 @@ pub fn prepare_with<const D: usize>(scene: &Scene, rules: &RuleRegistry<D>) -> R
         install(&entry.params, &format!("{path}.params"), when, &kinds, &mut builder)?;
     }
 
-    let particles = particles::<D>(scene, &kinds)?;
+    let particles = particles::<D>(scene, &kinds).map_err(|e| {
+        // a builder's value that fails only once resampled: the cause is the resolution
+        let r = scene.numerics.resolution;
+        if r != 1.0 && e.path.starts_with("builders[") {
+            SceneError { rule: format!("{} (as resampled by numerics.resolution = {r})", e.rule), ..e }
+        } else {
+            e
+        }
+    })?;
     let particle_count = particles.len();
     for p in particles {
         builder.add_particle(p);
@@ -689,6 +697,13 @@ fn phases<const D: usize>(scene: &Scene, walls: &[String]) -> Result<Vec<Prepare
     let mut out = Vec::new();
     for (i, phase) in scene.protocol.iter().enumerate() {
         let path = format!("protocol[{i}]");
+        if let Some(first) = scene.protocol[..i].iter().position(|p| p.name == phase.name) {
+            return Err(err(
+                format!("{path}.name"),
+                format!("{:?}", phase.name),
+                format!("is protocol[{first}]'s name too; phases are told apart by name (metrics, pictures)"),
+            ));
+        }
         let file_safe = !phase.name.is_empty()
             && phase.name.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
             && !phase.name.starts_with('.');
