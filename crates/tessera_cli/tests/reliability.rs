@@ -336,6 +336,13 @@ fn a_locked_run_directory_is_refused() {
     let e = run(&resume_in_place(&old), &AtomicBool::new(false)).unwrap_err();
     assert!(e.exit_code() == 2 && e.to_string().contains("another tessera run"), "{e}");
     assert!(snapshot(&old) == before);
+    // nor is a directory another run writes copied into a new one
+    let new = tmp.path().join("new");
+    let mut o = resume_in_place(&old);
+    o.out = new.clone();
+    let e = run(&o, &AtomicBool::new(false)).unwrap_err();
+    assert!(e.exit_code() == 2 && e.to_string().starts_with("--resume"), "{e}");
+    assert!(!new.exists());
 }
 
 /// Class 9: a run directory holding a link is not resumed, in place or into
@@ -618,4 +625,21 @@ fn phase_names_are_unique_and_a_resampled_builder_names_the_resolution() {
     let coarse = coarse.unwrap();
     assert_eq!(coarse.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&coarse.stderr).contains("numerics.resolution = 0.000000001"));
+}
+
+/// Class 15: a checkpoint names its scene by digest, so a long description
+/// is not copied into every checkpoint (it stays in `scene.resolved.json`).
+#[test]
+fn a_checkpoint_does_not_copy_the_scene() {
+    let tmp = tempfile::tempdir().unwrap();
+    let description = "a long description ".repeat(20_000);
+    let text =
+        SMALL_SCENE.replace(r#""name": "small","#, &format!(r#""name": "small", "description": "{description}","#));
+    let scene = write_scene(tmp.path(), "small.json", &text);
+    let out = tmp.path().join("run");
+    run(&options(&scene, &out), &AtomicBool::new(false)).unwrap();
+    let checkpoint = fs::read_to_string(out.join("checkpoint.json")).unwrap();
+    assert!(!checkpoint.contains("a long description"));
+    assert!(fs::read_to_string(out.join("scene.resolved.json")).unwrap().contains(&description));
+    run(&resume_in_place(&out), &AtomicBool::new(false)).unwrap();
 }

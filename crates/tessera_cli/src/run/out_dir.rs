@@ -33,16 +33,17 @@ fn holds_only_the_lock(dir: &Path) -> Result<bool, CliError> {
     Ok(true)
 }
 
-fn lock(dir: &Path) -> Result<LockedDir, CliError> {
+/// Locks `dir` (named on the command line by `flag`) for this process.
+fn lock(dir: &Path, flag: &str) -> Result<LockedDir, CliError> {
     let path = dir.join(LOCK_FILE);
     if fs::symlink_metadata(&path).is_ok_and(|m| !m.file_type().is_file()) {
-        return Err(CliError::BadInput(format!("--out {}: {LOCK_FILE} is not a plain file", dir.display())));
+        return Err(CliError::BadInput(format!("{flag} {}: {LOCK_FILE} is not a plain file", dir.display())));
     }
     let file = fs::OpenOptions::new().create(true).truncate(false).write(true).open(&path).map_err(|e| io(&path, e))?;
     match file.try_lock() {
         Ok(()) => Ok(LockedDir { _lock: file }),
         Err(fs::TryLockError::WouldBlock) => Err(CliError::BadInput(format!(
-            "--out {}: another tessera run is writing into this directory",
+            "{flag} {}: another tessera run is writing into this directory",
             dir.display()
         ))),
         Err(fs::TryLockError::Error(e)) => Err(io(&path, e)),
@@ -106,8 +107,13 @@ pub(super) fn prepare(out: &Path, resume: Option<&Path>) -> Result<LockedDir, Cl
     if out.exists() && !in_place && !holds_only_the_lock(out)? {
         return Err(not_empty());
     }
+    // a run still writing the old directory would change it under the copy
+    let from_lock = match resume {
+        Some(from) if !in_place && from.join(LOCK_FILE).is_file() => Some(lock(from, "--resume")?),
+        _ => None,
+    };
     fs::create_dir_all(out).map_err(|e| io(out, e))?;
-    let locked = lock(out)?;
+    let locked = lock(out, "--out")?;
     if in_place {
         let summary = out.join("summary.json");
         if summary.exists() {
@@ -122,6 +128,7 @@ pub(super) fn prepare(out: &Path, resume: Option<&Path>) -> Result<LockedDir, Cl
     if let Some(from) = resume {
         copy_run(from, out, true)?;
     }
+    drop(from_lock);
     Ok(locked)
 }
 
