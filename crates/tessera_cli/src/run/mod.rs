@@ -73,6 +73,9 @@ const RESOLVED_SCENE_FILE: &str = "scene.resolved.json";
 
 /// Runs a scene as `tessera run` does.
 pub fn run(options: &RunOptions, interrupt: &AtomicBool) -> Result<RunReport, CliError> {
+    if let Some(dir) = options.resume.as_ref().filter(|d| !d.is_dir()) {
+        return Err(CliError::BadInput(format!("--resume {}: not a run directory", dir.display())));
+    }
     let scene = match (&options.scene, &options.resume) {
         (Some(path), _) => scene_io::load(path, &options.sets, options.seed)?,
         (None, Some(dir)) => scene_io::load(&dir.join(RESOLVED_SCENE_FILE), &options.sets, options.seed)?,
@@ -108,9 +111,6 @@ fn run_in<const D: usize>(options: &RunOptions, scene: &Scene, interrupt: &Atomi
     let (checkpoint, out) = match &options.resume {
         None => (None, Outputs::new(&options.out, &header)),
         Some(dir) => {
-            if !dir.is_dir() {
-                return Err(CliError::BadInput(format!("--resume {}: not a run directory", dir.display())));
-            }
             out_dir::refuse_links(dir)?;
             let cp = Checkpoint::<D>::read(dir, &scene_value)?;
             let path = dir.join(CHECKPOINT_FILE);
