@@ -27,6 +27,21 @@ pub const SMALL_SCENE: &str = r#"{
   "outputs": {"frames": {"steps": 250}, "metrics": {"steps": 25}, "checkpoint": {"steps": 300}, "images": {"every": {"steps": 500}}}
 }"#;
 
+/// The options of a run of `scene` into `out` on two threads, as
+/// `tessera run SCENE --out OUT --threads 2` gives them.
+#[allow(dead_code)] // not every test binary runs scenes through the library
+pub fn run_options(scene: &Path, out: &Path) -> tessera_cli::RunOptions {
+    tessera_cli::RunOptions {
+        scene: Some(scene.to_path_buf()),
+        out: out.to_path_buf(),
+        threads: 2,
+        seed: None,
+        sets: Vec::new(),
+        resume: None,
+        progress: false,
+    }
+}
+
 /// Writes `text` as `name` in `dir`.
 pub fn write_scene(dir: &Path, name: &str, text: &str) -> PathBuf {
     let path = dir.join(name);

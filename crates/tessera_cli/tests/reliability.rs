@@ -16,19 +16,7 @@ use serde_json::Value;
 use sha2::{Digest, Sha256};
 use tessera_cli::{RunOptions, run};
 
-use common::{SMALL_SCENE, write_scene};
-
-fn options(scene: &Path, out: &Path) -> RunOptions {
-    RunOptions {
-        scene: Some(scene.to_path_buf()),
-        out: out.to_path_buf(),
-        threads: 1,
-        seed: None,
-        sets: Vec::new(),
-        resume: None,
-        progress: false,
-    }
-}
+use common::{SMALL_SCENE, run_options as options, write_scene};
 
 fn resume_in_place(dir: &Path) -> RunOptions {
     RunOptions {

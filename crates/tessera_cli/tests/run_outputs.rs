@@ -13,19 +13,7 @@ use std::{
 use serde_json::Value;
 use tessera_cli::{RunOptions, run};
 
-use common::{SMALL_SCENE, write_scene};
-
-fn options(scene: &Path, out: &Path) -> RunOptions {
-    RunOptions {
-        scene: Some(scene.to_path_buf()),
-        out: out.to_path_buf(),
-        threads: 2,
-        seed: None,
-        sets: Vec::new(),
-        resume: None,
-        progress: false,
-    }
-}
+use common::{SMALL_SCENE, run_options as options, write_scene};
 
 fn summary(dir: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
