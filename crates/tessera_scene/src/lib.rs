@@ -6,6 +6,12 @@
 //! ([`load_scene`], [`resolve`], [`prepare`]). Every error is a [`SceneError`]
 //! naming the field path, the value and the rule.
 //!
+//! The path, one module each: [`load_scene`] (strict JSON, `--set`), then
+//! [`resolve`] (geometry to SI, presets), then [`prepare`] (kinds, the
+//! interaction matrix, the law, rules, walls and the protocol, each checked
+//! once with the `validate` helpers), with the particles made by the
+//! `geometry` builders.
+//!
 //! ```
 //! let text = r#"{
 //!   "version": 1, "dimension": 2, "length_unit": "um",
@@ -21,22 +27,24 @@
 //! sim.run_steps(20).unwrap();
 //! ```
 
-mod build;
 mod error;
 mod format;
+mod geometry;
 mod load;
+mod prepare;
 mod presets;
+mod resolve;
 mod rules;
 mod strict_json;
+mod validate;
 
-pub use build::{
-    CompressionStop, Interval, MAX_PARTICLES, PhaseStop, Plan, Prepared, PreparedPhase, kinds, prepare, prepare_with,
-    resolve,
-};
 pub use error::SceneError;
 pub use format::*;
+pub use geometry::MAX_PARTICLES;
 pub use load::{apply_set, load_scene, scene_from_value};
+pub use prepare::{CompressionStop, Interval, PhaseStop, Plan, Prepared, PreparedPhase, kinds, prepare, prepare_with};
 pub use presets::{Material, material, materials};
+pub use resolve::resolve;
 pub use rules::{InstallRule, InstallTyped, RuleRegistry, acts_on, kind_named, rule_params};
 pub use strict_json::parse_strict_json;
 
