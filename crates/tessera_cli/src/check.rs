@@ -46,6 +46,15 @@ fn report<const D: usize>(scene: &Scene) -> Result<String, CliError> {
             );
         }
     }
+    for name in &plan.unpaired_kinds {
+        let particles = sim.kinds().id(name).map_or(0, |id| counts[id.index()]);
+        let _ = writeln!(
+            out,
+            "warning: kind {name} ({particles} particle{}) is named by no interaction pair, so nothing touches it; \
+             list its pairs in interactions.pairs, or make it with `like` to copy its parent's",
+            if particles == 1 { "" } else { "s" }
+        );
+    }
     let _ =
         writeln!(out, "walls: {}", if plan.wall_names.is_empty() { "none".into() } else { plan.wall_names.join(", ") });
     let rules: Vec<String> = scene

@@ -239,6 +239,21 @@ fn binary_exit_codes_and_messages() {
     ] {
         assert!(report.contains(needle), "check report lacks `{needle}`:\n{report}");
     }
+    assert!(!report.contains("warning"), "{report}");
+    // a new kind that copies no pair interacts with nothing: check says so
+    let lone = tessera(&[
+        "check",
+        s,
+        "--set",
+        r#"kinds.set.C2={"like": "C", "copy_pairs": false}"#,
+        "--set",
+        "particles[0].kind=\"C2\"",
+    ]);
+    let report = String::from_utf8_lossy(&lone.stdout);
+    assert!(
+        report.contains("warning: kind C2 (1 particle) is named by no interaction pair, so nothing touches it"),
+        "{report}"
+    );
 
     let bad = tessera(&["check", s, "--set", "walls[1].velocity=[0,0,1]"]);
     assert_eq!(bad.status.code(), Some(2));

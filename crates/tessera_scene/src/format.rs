@@ -140,9 +140,16 @@ pub enum KindBase {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct KindEntry {
-    /// For a new kind: the existing kind it starts from.
+    /// For a new kind: the existing kind it starts from. The new kind takes
+    /// the parent's parameters and a copy of every interaction pair that
+    /// names the parent (unless `copy_pairs` is false), and a colour of its own.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub like: Option<String>,
+    /// For a new kind made with `like`: whether it copies the parent's
+    /// interaction pairs (default true). Without them it interacts only
+    /// through the pairs `interactions.pairs` lists for it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub copy_pairs: Option<bool>,
     /// Default radius R_I, m (Table 2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub radius: Option<f64>,

@@ -101,6 +101,9 @@ fn run_in<const D: usize>(options: &RunOptions, scene: &Scene, interrupt: &Atomi
     // time went, in summary.json's `stage_seconds`
     prepared.builder = prepared.builder.threads(options.threads).time_stages(true);
     let (mut sim, plan) = prepared.build()?;
+    for name in &plan.unpaired_kinds {
+        tracing::warn!("kind {name} is named by no interaction pair, so nothing touches it");
+    }
     let header = cells_header(&sim);
     // the walls as built: their start, which travel and strain count from,
     // and the steps the whole run is expected to take

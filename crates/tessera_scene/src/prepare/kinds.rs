@@ -35,6 +35,31 @@ fn apply_entry(k: &mut KindParams, e: &KindEntry) {
     }
 }
 
+/// Colours for new kinds, picked in order (Tableau 10, then darker tones).
+const NEW_KIND_COLOURS: [[u8; 3]; 14] = [
+    [78, 121, 167],
+    [242, 142, 43],
+    [225, 87, 89],
+    [118, 183, 178],
+    [89, 161, 79],
+    [237, 201, 72],
+    [176, 122, 161],
+    [255, 157, 167],
+    [156, 117, 95],
+    [186, 176, 172],
+    [31, 72, 110],
+    [140, 80, 20],
+    [60, 110, 50],
+    [110, 60, 100],
+];
+
+/// The first colour of [`NEW_KIND_COLOURS`] that no kind has yet (the last
+/// when every one is taken), so that a new kind does not look like its parent.
+fn unused_colour(kinds: &KindRegistry) -> [u8; 3] {
+    let taken = |c: &[u8; 3]| kinds.iter().any(|(_, k)| k.colour == *c);
+    NEW_KIND_COLOURS.into_iter().find(|c| !taken(c)).unwrap_or(NEW_KIND_COLOURS[NEW_KIND_COLOURS.len() - 1])
+}
+
 /// The kinds of a scene: base, then materials, then `set`.
 pub fn kinds(scene: &Scene) -> Result<KindRegistry, SceneError> {
     let section = &scene.kinds;
@@ -59,6 +84,9 @@ pub fn kinds(scene: &Scene) -> Result<KindRegistry, SceneError> {
         let path = format!("kinds.set.{name}");
         if entry.rigid == Some(true) && entry.youngs_modulus.is_some() {
             return Err(SceneError::message(path, "give `rigid` or `youngs_modulus`, not both"));
+        }
+        if entry.copy_pairs.is_some() && entry.like.is_none() {
+            return Err(SceneError::message(format!("{path}.copy_pairs"), "applies to a new kind made with `like`"));
         }
         match (kinds.id(name), &entry.like) {
             (Some(_), Some(like)) => {
@@ -85,6 +113,7 @@ pub fn kinds(scene: &Scene) -> Result<KindRegistry, SceneError> {
                     kinds.id(like).ok_or_else(|| err(format!("{path}.like"), format!("{like:?}"), "names no kind"))?;
                 let mut k = kinds.get(base).clone();
                 k.name = name.clone();
+                k.colour = unused_colour(&kinds);
                 apply_entry(&mut k, entry);
                 k.validate(&path)?;
                 kinds.register(k).map_err(|e| err(path.clone(), e.value, e.rule))?;

@@ -29,15 +29,15 @@ pub struct Prepared<const D: usize> {
     pub builder: SimBuilder<D>,
     /// Phases and outputs.
     pub plan: Plan<D>,
-    /// Pairs of the base matrix before the scene's own (to name engine errors).
-    pair_base: usize,
+    /// Per pair of the matrix, the scene field it comes from (to name engine errors).
+    pair_origins: Vec<String>,
 }
 
 impl<const D: usize> Prepared<D> {
     /// Builds the simulation; engine-side checks (the time step against the
     /// critical step, the mixing of every pair) report the scene field at fault.
     pub fn build(self) -> Result<(tessera_sim::Sim<D, PaperLaw>, Plan<D>), SceneError> {
-        let sim = self.builder.build().map_err(|e| engine_error(e, self.pair_base))?;
+        let sim = self.builder.build().map_err(|e| engine_error(e, &self.pair_origins))?;
         Ok((sim, self.plan))
     }
 }
@@ -67,17 +67,21 @@ pub struct Plan<const D: usize> {
     pub wall_names: Vec<String>,
     /// Particles created.
     pub particle_count: usize,
+    /// The kinds that no interaction pair names: they interact with nothing
+    /// (`tessera check` warns of them).
+    pub unpaired_kinds: Vec<String>,
 }
 
 /// Maps an engine error's field to the scene field it comes from.
-fn engine_error(e: BuildError, pair_base: usize) -> SceneError {
+fn engine_error(e: BuildError, pair_origins: &[String]) -> SceneError {
     match e {
         BuildError::Parameter(p) => {
             let field = if let Some(rest) = p.field.strip_prefix("interactions.pairs[") {
                 let (index, tail) = rest.split_once(']').unwrap_or((rest, ""));
-                match index.parse::<usize>() {
-                    Ok(k) if k >= pair_base => format!("interactions.pairs[{}]{tail}", k - pair_base),
-                    _ => "interactions.base".to_string(),
+                match index.parse::<usize>().ok().and_then(|k| pair_origins.get(k)) {
+                    Some(origin) if origin.starts_with("interactions.pairs[") => format!("{origin}{tail}"),
+                    Some(origin) => origin.clone(),
+                    None => "interactions".to_string(),
                 }
             } else if p.field.starts_with("time_step") || p.field == "skin" {
                 format!("numerics.{}", p.field)
@@ -116,7 +120,8 @@ pub fn prepare_with<const D: usize>(scene: &Scene, rules: &RuleRegistry<D>) -> R
         return Err(err("dimension", scene.dimension, format!("this builder makes {D}D scenes")));
     }
     let kinds = kinds(scene)?;
-    let (spec, pair_base) = interactions(scene, &kinds)?;
+    let matrix = interactions(scene, &kinds)?;
+    let unpaired_kinds = matrix.unpaired(&kinds);
     let numerics = &scene.numerics;
     let integrator = match numerics.integrator {
         IntegratorName::PaperVerlet => Integrator::PaperVerlet,
@@ -145,7 +150,7 @@ pub fn prepare_with<const D: usize>(scene: &Scene, rules: &RuleRegistry<D>) -> R
         return Err(err("numerics.max_particles", numerics.max_particles, format!("must lie in [1, {MAX_PARTICLES}]")));
     }
     let law = law(&scene.law);
-    let mut builder = SimBuilder::<D>::with_law(law, spec)
+    let mut builder = SimBuilder::<D>::with_law(law, matrix.spec)
         .kinds(kinds.clone())
         .integrator(integrator)
         .time_step(TimeStepPolicy {
@@ -273,6 +278,7 @@ pub fn prepare_with<const D: usize>(scene: &Scene, rules: &RuleRegistry<D>) -> R
         images_at_phase_ends: outputs.images.phase_ends,
         wall_names,
         particle_count,
+        unpaired_kinds,
     };
-    Ok(Prepared { builder, plan, pair_base })
+    Ok(Prepared { builder, plan, pair_origins: matrix.origins })
 }
