@@ -374,8 +374,9 @@ mod tests {
                 for r_star in [0.0, 0.07, 0.13] {
                     let alpha: [Real; 4] =
                         std::array::from_fn(|l| chunk[l % chunk.len()] * if l < 2 { 1.0 } else { 0.5 });
-                    let forces = law.forces(&c, Lanes::new(alpha), Lanes::splat(r_star)).to_array();
-                    let stiffnesses = law.max_stiffnesses(&c, Lanes::new(alpha), Lanes::splat(r_star)).to_array();
+                    let forces = law.forces(&c, Lanes::from_array(alpha), Lanes::splat(r_star)).to_array();
+                    let stiffnesses =
+                        law.max_stiffnesses(&c, Lanes::from_array(alpha), Lanes::splat(r_star)).to_array();
                     for (l, a) in alpha.into_iter().enumerate() {
                         let scalar = law.force(&c, a, r_star);
                         assert_eq!(forces[l].to_bits(), scalar.to_bits(), "{workload:?} at alpha {a}, r_star {r_star}");

@@ -892,10 +892,10 @@ fn lane_batch<L: PairLaw, const D: usize, S: Gather<D>, const IMAGE: bool, const
     let x: [Vector<D>; LANES] = j.map(|j| p.position[j]);
     // the separations, axis by axis across the lanes
     let d: [Lanes; D] = std::array::from_fn(|k| {
-        let d = Lanes::new(x.map(|x| x[k])) - Lanes::splat(row.x[k]);
+        let d = Lanes::from_array(x.map(|x| x[k])) - Lanes::splat(row.x[k]);
         if IMAGE { near_image_lanes(d, row.lengths[k]) } else { d }
     });
-    let rj = Lanes::new(std::array::from_fn(|l| if l < count { p.radius[j[l]] } else { Real::NAN }));
+    let rj = Lanes::from_array(std::array::from_fn(|l| if l < count { p.radius[j[l]] } else { Real::NAN }));
     let r2 = d.iter().fold(Lanes::ZERO, |r2, &d| r2 + d * d);
     let contact = ri + rj;
     let reach = contact + Lanes::splat(law.range(c));
@@ -912,7 +912,7 @@ fn lane_batch<L: PairLaw, const D: usize, S: Gather<D>, const IMAGE: bool, const
     let alpha = contact - r;
     let scale = Lanes::ONE / r;
     // equivalent_radius, lane by lane; the bound reads it at every overlap
-    let r_star_bound = rj.is_inf().select(ri, ri * rj / (ri + rj));
+    let r_star_bound = rj.is_infinite().select(ri, ri * rj / (ri + rj));
     let r_star = if law.radius_beyond_contact(c) {
         r_star_bound
     } else {

@@ -12,7 +12,7 @@ use std::fmt;
 ///
 /// ```
 /// use tessera_mechanics::law::Lanes;
-/// let alpha = Lanes::new([0.5, -1.0, 2.0, 0.0]);
+/// let alpha = Lanes::from_array([0.5, -1.0, 2.0, 0.0]);
 /// assert_eq!((alpha * Lanes::splat(2.0)).to_array(), [1.0, -2.0, 4.0, 0.0]);
 /// ```
 pub use wide::f64x4 as Lanes;
@@ -115,7 +115,7 @@ pub trait PairLaw: Clone + fmt::Debug + Send + Sync + 'static {
     /// let c = law.mix(c_kind, c_kind, Pairing::new(true, Relation::SameCell)).unwrap();
     /// let alpha = [1e-7, -1e-7, 0.0, -1.0];
     /// let r_star = 0.5 * c_kind.radius;
-    /// let four = law.forces(&c, Lanes::new(alpha), Lanes::splat(r_star)).to_array();
+    /// let four = law.forces(&c, Lanes::from_array(alpha), Lanes::splat(r_star)).to_array();
     /// for (lane, a) in alpha.into_iter().enumerate() {
     ///     assert_eq!(four[lane].to_bits(), law.force(&c, a, r_star).to_bits());
     /// }
@@ -123,7 +123,7 @@ pub trait PairLaw: Clone + fmt::Debug + Send + Sync + 'static {
     #[inline]
     fn forces(&self, c: &Self::Coefficients, alpha: Lanes, r_star: Lanes) -> Lanes {
         let (alpha, r_star) = (alpha.to_array(), r_star.to_array());
-        Lanes::new(std::array::from_fn(|l| self.force(c, alpha[l], r_star[l])))
+        Lanes::from_array(std::array::from_fn(|l| self.force(c, alpha[l], r_star[l])))
     }
 
     /// [`Self::max_stiffness`] of four pairs at once, one in each of the
@@ -142,7 +142,7 @@ pub trait PairLaw: Clone + fmt::Debug + Send + Sync + 'static {
     /// let c = law.mix(c_kind, c_kind, Pairing::new(true, Relation::SameCell)).unwrap();
     /// let alpha = [1e-7, -1e-7, 0.0, 0.1 * c_kind.radius];
     /// let r_star = 0.5 * c_kind.radius;
-    /// let four = law.max_stiffnesses(&c, Lanes::new(alpha), Lanes::splat(r_star)).to_array();
+    /// let four = law.max_stiffnesses(&c, Lanes::from_array(alpha), Lanes::splat(r_star)).to_array();
     /// for (lane, a) in alpha.into_iter().enumerate() {
     ///     assert_eq!(four[lane].to_bits(), law.max_stiffness(&c, a, r_star).to_bits());
     /// }
@@ -150,7 +150,7 @@ pub trait PairLaw: Clone + fmt::Debug + Send + Sync + 'static {
     #[inline]
     fn max_stiffnesses(&self, c: &Self::Coefficients, alpha: Lanes, r_star: Lanes) -> Lanes {
         let (alpha, r_star) = (alpha.to_array(), r_star.to_array());
-        Lanes::new(std::array::from_fn(|l| self.max_stiffness(c, alpha[l], r_star[l])))
+        Lanes::from_array(std::array::from_fn(|l| self.max_stiffness(c, alpha[l], r_star[l])))
     }
 
     /// Pair potential U with `F = -dU/dalpha`, U(0) = 0 and U constant beyond the range, J.
