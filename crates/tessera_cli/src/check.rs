@@ -7,7 +7,7 @@ use std::{fmt::Write, path::Path};
 
 use tessera_core::KindId;
 use tessera_mechanics::anchoring::Tie;
-use tessera_scene::{PreparedPhase, Scene};
+use tessera_scene::{Extensions, PreparedPhase, Scene};
 
 use crate::{
     error::CliError,
@@ -16,17 +16,17 @@ use crate::{
 };
 
 /// Checks the scene and returns the report text.
-pub fn check(path: &Path, sets: &[String], seed: Option<u64>) -> Result<String, CliError> {
+pub fn check(extensions: &Extensions, path: &Path, sets: &[String], seed: Option<u64>) -> Result<String, CliError> {
     let scene = scene_io::load(path, sets, seed)?;
     match scene.dimension {
-        2 => report::<2>(&scene),
-        3 => report::<3>(&scene),
+        2 => report::<2>(extensions, &scene),
+        3 => report::<3>(extensions, &scene),
         d => Err(CliError::BadInput(format!("dimension: must be 2 or 3, got {d}"))),
     }
 }
 
-fn report<const D: usize>(scene: &Scene) -> Result<String, CliError> {
-    let prepared = tessera_scene::prepare_with::<D>(scene, &crate::registry::rules::<D>())?;
+fn report<const D: usize>(extensions: &Extensions, scene: &Scene) -> Result<String, CliError> {
+    let prepared = tessera_scene::prepare_with::<D>(scene, extensions)?;
     crate::memory::scene_fits(prepared.plan.particle_count, scene.numerics.resolution)?;
     let (mut sim, plan) = prepared.build()?;
     let mut counts = vec![0usize; sim.kinds().len()];
@@ -261,13 +261,13 @@ fn resolution_line(resolution: f64) -> Option<String> {
 
 #[cfg(test)]
 mod tests {
-    use super::{accuracy_line, check};
+    use super::accuracy_line;
 
     #[test]
     fn a_resolution_other_than_the_scenes_says_what_it_costs() {
         let scene =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenes/round_cell_compression.json");
-        let report = |sets: &[String]| check(&scene, sets, None).unwrap();
+        let report = |sets: &[String]| crate::check(&scene, sets, None).unwrap();
         assert!(!report(&[]).contains("resolution:"));
         let half = report(&["numerics.resolution=0.5".to_string()]);
         let line = half.lines().find(|l| l.starts_with("resolution:")).unwrap();
@@ -281,7 +281,7 @@ mod tests {
         // the nucleus: 0.63 um per 10% of the 6.3 um gap at 0.25 um/s, dt 1.6667e-5 s
         let scene =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/nucleus_compression_fig5.json");
-        let report = check(&scene, &[], None).unwrap();
+        let report = crate::check(&scene, &[], None).unwrap();
         for phase in ["strain_10", "strain_20", "strain_30"] {
             let line = report.lines().find(|l| l.contains(&format!("`{phase}`"))).unwrap();
             let steps: f64 = line.split_whitespace().nth(3).unwrap().parse().unwrap();
@@ -294,7 +294,7 @@ mod tests {
         let scene =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenes/round_cell_compression.json");
         let chosen = |sets: &[String]| {
-            let report = check(&scene, sets, None).unwrap();
+            let report = crate::check(&scene, sets, None).unwrap();
             report.lines().find(|l| l.starts_with("chosen dt:")).unwrap().to_string()
         };
         assert!(!chosen(&[]).contains("adaptive"));
@@ -308,8 +308,9 @@ mod tests {
     #[test]
     fn heavier_phases_report_their_measured_cost() {
         let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/epithelium_fig10a.json");
-        let report =
-            |sets: &[&str]| check(&scene, &sets.iter().map(|s| s.to_string()).collect::<Vec<_>>(), None).unwrap();
+        let report = |sets: &[&str]| {
+            crate::check(&scene, &sets.iter().map(|s| s.to_string()).collect::<Vec<_>>(), None).unwrap()
+        };
         let bundled = report(&[]);
         let compression: Vec<&str> = bundled.lines().filter(|l| l.starts_with("masses x100 in compression")).collect();
         assert_eq!(compression.len(), 1, "{bundled}");

@@ -1,13 +1,16 @@
-//! The rules the `tessera` command knows by name.
+//! The rules the `tessera` command knows by name: the four bundled with
+//! Tessera. A program built on the command adds its own to these
+//! ([`crate::Tessera::rule`]).
 
-use tessera_scene::RuleRegistry;
+use tessera_scene::Extensions;
 
-/// Every rule a scene run by the command may name.
-pub fn rules<const D: usize>() -> RuleRegistry<D> {
-    let mut registry = RuleRegistry::default();
-    growth_division::register(&mut registry);
-    rule_template::register(&mut registry);
-    membrane_insertion::register(&mut registry);
-    cell_signal::register(&mut registry);
-    registry
+/// Every rule a scene run by the standard command may name.
+pub fn standard() -> Extensions {
+    let mut extensions = Extensions::default();
+    extensions
+        .rule::<growth_division::GrowthDivision>()
+        .rule::<rule_template::ContactSwitch>()
+        .rule::<membrane_insertion::MembraneInsertion>()
+        .rule::<cell_signal::CellSignal>();
+    extensions
 }

@@ -17,6 +17,21 @@ use std::fmt;
 /// ```
 pub use wide::f64x4 as Lanes;
 
+/// A sentence for the user when this build leaves the processor's 256-bit
+/// lanes unused: built without AVX2 (a crate that does not read Tessera's
+/// `.cargo/config.toml`) on a processor that has it, the [`Lanes`] run as two
+/// SSE2 halves. The results are the same bits either way; only speed differs.
+pub fn unused_lanes_note() -> Option<&'static str> {
+    #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        return Some(
+            "this build does not use the processor's AVX2 lanes (the force pass runs at about half its speed); \
+             build with RUSTFLAGS=\"-C target-cpu=x86-64-v3\" or copy Tessera's .cargo/config.toml into your crate",
+        );
+    }
+    None
+}
+
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
 use tessera_core::{KindParams, ParameterError, Real};
 

@@ -45,10 +45,45 @@ pub use load::{apply_set, load_scene, scene_from_value};
 pub use prepare::{CompressionStop, Interval, PhaseStop, Plan, Prepared, PreparedPhase, kinds, prepare, prepare_with};
 pub use presets::{Material, material, materials};
 pub use resolve::resolve;
-pub use rules::{InstallRule, InstallTyped, RuleRegistry, acts_on, kind_named, rule_params};
+pub use rules::{Extensions, Rule, RuleRegistry, RuleSite, acts_on, kind_named, rule_params};
 pub use strict_json::parse_strict_json;
 
 /// The JSON Schema of the scene format, for editors and `tessera schema`.
 pub fn schema() -> serde_json::Value {
     serde_json::to_value(schemars::schema_for!(Scene)).unwrap_or_default()
+}
+
+/// [`schema`], with a rule entry's `params` checked against the schema of
+/// the parameters of the rule it names, for every rule `extensions` knows.
+///
+/// ```
+/// let schema = tessera_scene::schema_with(&tessera_scene::Extensions::default());
+/// assert_eq!(schema, tessera_scene::schema(), "no rules: nothing to add");
+/// ```
+pub fn schema_with(extensions: &Extensions) -> serde_json::Value {
+    let mut schema = schema();
+    let rules = extensions.rules.schemas();
+    if rules.is_empty() {
+        return schema;
+    }
+    let mut variants = Vec::new();
+    for (name, mut params) in rules {
+        // a rule's own definitions move to the root, where its `$ref`s point
+        if let Some(serde_json::Value::Object(defs)) = params.as_object_mut().and_then(|p| p.remove("$defs"))
+            && let Some(root) = schema.get_mut("$defs").and_then(serde_json::Value::as_object_mut)
+        {
+            root.extend(defs);
+        }
+        if let Some(p) = params.as_object_mut() {
+            p.remove("$schema");
+        }
+        variants.push(serde_json::json!({
+            "properties": {"rule": {"const": name}, "params": params},
+            "required": ["rule"],
+        }));
+    }
+    if let Some(entry) = schema.pointer_mut("/$defs/RuleEntry").and_then(serde_json::Value::as_object_mut) {
+        entry.insert("oneOf".into(), serde_json::Value::Array(variants));
+    }
+    schema
 }

@@ -523,7 +523,8 @@ impl<const D: usize> Search<'_, D> {
     {
         let lanes_end = candidates.start + (candidates.len() / LANES) * LANES;
         for first in (candidates.start..lanes_end).step_by(LANES) {
-            let reach = Lanes::from_array(std::array::from_fn(|l| range(i, first + l).map_or(Real::NAN, |r| r + self.skin)));
+            let reach =
+                Lanes::from_array(std::array::from_fn(|l| range(i, first + l).map_or(Real::NAN, |r| r + self.skin)));
             let r2 = (0..D).fold(Lanes::ZERO, |r2, k| {
                 let x = Lanes::from_array(std::array::from_fn(|l| self.positions[first + l][k]));
                 let d = (x - Lanes::splat(xi[k])) + Lanes::splat(shift[k]);

@@ -29,11 +29,12 @@ use bevy_ecs::{
     system::{Query, Res, ResMut},
 };
 use rand::RngExt;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use tessera::core::rng;
 use tessera::prelude::*;
-use tessera::scene::{RuleRegistry, SceneError};
-use tessera::sim::{Clock, Edits, RuleWhen, Seed, Sensing};
+use tessera::scene::{Rule, RuleSite, SceneError};
+use tessera::sim::{Clock, Edits, Seed, Sensing};
 
 /// The name scenes use.
 pub const NAME: &str = "cell_signal";
@@ -42,7 +43,7 @@ pub const NAME: &str = "cell_signal";
 const RELAY: u64 = 0x7369_676e_616c_0001;
 
 /// Parameters, as a scene writes them.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Params {
     /// The cells that emit the signal (level 1 throughout).
@@ -154,33 +155,32 @@ pub fn relay<const D: usize>(
     }
 }
 
-/// Adds the rule to a simulation; it senses cells at the steps it runs.
-pub fn install<const D: usize>(
-    builder: &mut SimBuilder<D>,
-    params: &Params,
-    path: &str,
-    when: RuleWhen,
-    kinds: &KindRegistry,
-) -> Result<(), SceneError> {
-    let rule = CellSignal::new(params, path, kinds)?;
-    tessera::scene::acts_on(&when, rule.from, &format!("{path}.from"), &params.from)?;
-    builder.sense_cells(&when);
-    builder.expect_particles(rule.to, None);
-    builder.insert_resource(rule);
-    builder.insert_resource(CellSignals::default());
-    builder.checkpoint_resource::<CellSignals>("cell_signal.levels");
-    builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), when, relay::<D>);
-    Ok(())
-}
+impl Rule for CellSignal {
+    const NAME: &'static str = NAME;
+    type Params = Params;
 
-/// Registers the rule under [`NAME`].
-pub fn register<const D: usize>(registry: &mut RuleRegistry<D>) {
-    registry.register(NAME, install::<D>);
+    fn install<const D: usize, L: PairLaw>(
+        builder: &mut SimBuilder<D, L>,
+        params: &Params,
+        site: &RuleSite<'_>,
+    ) -> Result<(), SceneError> {
+        let (path, when, kinds) = (site.path, site.when.clone(), site.kinds);
+        let rule = CellSignal::new(params, path, kinds)?;
+        tessera::scene::acts_on(&when, rule.from, &format!("{path}.from"), &params.from)?;
+        builder.sense_cells(&when);
+        builder.expect_particles(rule.to, None);
+        builder.insert_resource(rule);
+        builder.insert_resource(CellSignals::default());
+        builder.checkpoint_resource::<CellSignals>("cell_signal.levels");
+        builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), when, relay::<D>);
+        Ok(())
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tessera::sim::RuleWhen;
 
     /// `chains` chains of `length` cells in a row along x, 20 um apart. Each
     /// cell is an M particle overlapping the next cell's by 0.02 um (the
@@ -214,7 +214,12 @@ mod tests {
             from: "C".into(),
             to: "N".into(),
         };
-        install(&mut b, &params, "rules[0].params", RuleWhen::default(), &kinds).unwrap();
+        CellSignal::install(
+            &mut b,
+            &params,
+            &RuleSite { path: "rules[0].params", when: RuleWhen::default(), kinds: &kinds },
+        )
+        .unwrap();
         b.build().unwrap()
     }
 

@@ -31,6 +31,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 
 use rand::RngExt;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use tessera::core::rng;
 use tessera::ecs::{
@@ -38,8 +39,8 @@ use tessera::ecs::{
     system::{Query, Res, ResMut},
 };
 use tessera::prelude::*;
-use tessera::scene::{RuleRegistry, SceneError};
-use tessera::sim::{Clock, Edits, RuleWhen, Seed, Sensing, Settings};
+use tessera::scene::{Rule, RuleSite, SceneError};
+use tessera::sim::{Clock, Edits, Seed, Sensing, Settings};
 
 /// The name scenes use.
 pub const NAME: &str = "growth_division";
@@ -48,7 +49,7 @@ pub const NAME: &str = "growth_division";
 const DIVISION: u64 = 0x6772_6f77_7468_0001;
 
 /// Parameters, as a scene writes them.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Params {
     /// The kinds that grow (default C and N, those of them the scene has).
@@ -242,47 +243,46 @@ pub fn grow_and_divide<const D: usize>(
     }
 }
 
-/// Adds the rule to a simulation.
-pub fn install<const D: usize>(
-    builder: &mut SimBuilder<D>,
-    params: &Params,
-    path: &str,
-    when: RuleWhen,
-    kinds: &KindRegistry,
-) -> Result<(), SceneError> {
-    let mut rule = GrowthDivision::new(params, path, kinds, when.every)?;
-    rule.growing.retain(|k, _| when.acts_on(*k));
-    if rule.growing.is_empty() && !when.kinds.is_empty() {
-        return Err(SceneError::new(
-            format!("{path}.kinds"),
-            format!("{:?}", params.kinds),
-            "has none of the rule's kinds: the rule would never act",
-        ));
-    }
-    if rule.max_membrane_strain.is_some() {
-        builder.sense_cells(&when);
-    }
-    // particles grow to the division radius before they divide
-    for (&kind, &base) in &rule.growing {
-        builder.expect_particles(kind, Some(rule.division_ratio * base));
-    }
-    builder.insert_resource(rule);
-    builder.insert_resource(StoppedCells::default());
-    builder.checkpoint_resource::<StoppedCells>("growth_division.stopped");
-    let record = serde_json::to_value(params).unwrap_or_default();
-    builder.add_rule(NAME, record, when, grow_and_divide::<D>);
-    Ok(())
-}
+impl Rule for GrowthDivision {
+    const NAME: &'static str = NAME;
+    type Params = Params;
 
-/// Registers the rule under [`NAME`].
-pub fn register<const D: usize>(registry: &mut RuleRegistry<D>) {
-    registry.register(NAME, install::<D>);
+    fn install<const D: usize, L: PairLaw>(
+        builder: &mut SimBuilder<D, L>,
+        params: &Params,
+        site: &RuleSite<'_>,
+    ) -> Result<(), SceneError> {
+        let (path, when, kinds) = (site.path, site.when.clone(), site.kinds);
+        let mut rule = GrowthDivision::new(params, path, kinds, when.every)?;
+        rule.growing.retain(|k, _| when.acts_on(*k));
+        if rule.growing.is_empty() && !when.kinds.is_empty() {
+            return Err(SceneError::new(
+                format!("{path}.kinds"),
+                format!("{:?}", params.kinds),
+                "has none of the rule's kinds: the rule would never act",
+            ));
+        }
+        if rule.max_membrane_strain.is_some() {
+            builder.sense_cells(&when);
+        }
+        // particles grow to the division radius before they divide
+        for (&kind, &base) in &rule.growing {
+            builder.expect_particles(kind, Some(rule.division_ratio * base));
+        }
+        builder.insert_resource(rule);
+        builder.insert_resource(StoppedCells::default());
+        builder.checkpoint_resource::<StoppedCells>("growth_division.stopped");
+        let record = serde_json::to_value(params).unwrap_or_default();
+        builder.add_rule(NAME, record, when, grow_and_divide::<D>);
+        Ok(())
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use tessera::scene::rule_params;
+    use tessera::sim::RuleWhen;
 
     fn one_particle(rate: Real, every: u64) -> (Sim<2, PaperLaw>, Real) {
         let kinds = KindRegistry::paper();
@@ -290,7 +290,12 @@ mod tests {
         let mut b = SimBuilder::<2>::new().threads(1).seed(9).time_step(TimeStepPolicy::fixed(1e-6));
         b.add_particle(ParticleSpec::new(c, Vector::<2>::zeros()));
         let params = Params { kinds: vec!["C".into()], rate, ..serde_json::from_str(r#"{"rate": 1}"#).unwrap() };
-        install(&mut b, &params, "rules[0].params", RuleWhen::every(every), &kinds).unwrap();
+        GrowthDivision::install(
+            &mut b,
+            &params,
+            &RuleSite { path: "rules[0].params", when: RuleWhen::every(every), kinds: &kinds },
+        )
+        .unwrap();
         (b.build().unwrap(), kinds.get(c).radius)
     }
 
@@ -336,7 +341,8 @@ mod tests {
         }
         b.add_particle(ParticleSpec::new(c, Vector::<2>::zeros()).in_cell(CellId(3)));
         let params = Params { max_membrane_strain: Some(limit), ..serde_json::from_str(r#"{"rate": 1e-2}"#).unwrap() };
-        install(&mut b, &params, "p", RuleWhen::default(), &kinds).unwrap();
+        GrowthDivision::install(&mut b, &params, &RuleSite { path: "p", when: RuleWhen::default(), kinds: &kinds })
+            .unwrap();
         let mut sim = b.build().unwrap();
         sim.run_steps(3).unwrap();
         sim.particles().into_iter().find(|p| p.kind == c).unwrap().radius
@@ -357,7 +363,8 @@ mod tests {
             b.add_particle(ParticleSpec::new(c, Vector::<2>::new(5e-6 * i as f64, 0.0)).in_cell(CellId(1)));
         }
         let params: Params = serde_json::from_str(r#"{"rate": 1e-2, "targets": {"C": 6}}"#).unwrap();
-        install(&mut b, &params, "p", RuleWhen::default(), &kinds).unwrap();
+        GrowthDivision::install(&mut b, &params, &RuleSite { path: "p", when: RuleWhen::default(), kinds: &kinds })
+            .unwrap();
         let mut sim = b.build().unwrap();
         // all four reach sqrt(2) R at step 11; only two may divide (the lowest ids)
         sim.run_steps(40).unwrap();
@@ -397,7 +404,8 @@ mod tests {
             }
             let mut params: Params = serde_json::from_str(r#"{"rate": 1e-2, "targets": {"C": 6}}"#).unwrap();
             params.end_at_kind_radius = end_at_kind_radius;
-            install(&mut b, &params, "p", RuleWhen::default(), &kinds).unwrap();
+            GrowthDivision::install(&mut b, &params, &RuleSite { path: "p", when: RuleWhen::default(), kinds: &kinds })
+                .unwrap();
             let mut sim = b.build().unwrap();
             sim.run_steps(40).unwrap();
             for q in sim.particles().iter().filter(|q| matches!(q.id.0, 2 | 3)) {

@@ -43,16 +43,17 @@ use bevy_ecs::{
     resource::Resource,
     system::{Query, Res, ResMut},
 };
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use tessera::prelude::*;
-use tessera::scene::{RuleRegistry, SceneError};
-use tessera::sim::{Edits, RuleWhen, Settings};
+use tessera::scene::{Rule, RuleSite, SceneError};
+use tessera::sim::{Edits, Settings};
 
 /// The name scenes use.
 pub const NAME: &str = "membrane_insertion";
 
 /// Parameters, as a scene writes them.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Params {
     /// The membrane kind (default M).
@@ -207,31 +208,30 @@ fn bridged<const D: usize>(
     })
 }
 
-/// Adds the rule to a simulation (2D only; other dimensions are refused).
-pub fn install<const D: usize>(
-    builder: &mut SimBuilder<D>,
-    params: &Params,
-    path: &str,
-    when: RuleWhen,
-    kinds: &KindRegistry,
-) -> Result<(), SceneError> {
-    let rule = MembraneInsertion::new(params, path, kinds, when.every)?;
-    tessera::scene::acts_on(&when, rule.kind, &format!("{path}.kind"), &params.kind)?;
-    builder.insert_resource(rule);
-    builder.insert_resource(MembraneRings::default());
-    builder.checkpoint_resource::<MembraneRings>("membrane_insertion.rings");
-    builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), when, insert::<D>);
-    Ok(())
-}
+impl Rule for MembraneInsertion {
+    const NAME: &'static str = NAME;
+    type Params = Params;
 
-/// Registers the rule under [`NAME`].
-pub fn register<const D: usize>(registry: &mut RuleRegistry<D>) {
-    registry.register(NAME, install::<D>);
+    fn install<const D: usize, L: PairLaw>(
+        builder: &mut SimBuilder<D, L>,
+        params: &Params,
+        site: &RuleSite<'_>,
+    ) -> Result<(), SceneError> {
+        let (path, when, kinds) = (site.path, site.when.clone(), site.kinds);
+        let rule = MembraneInsertion::new(params, path, kinds, when.every)?;
+        tessera::scene::acts_on(&when, rule.kind, &format!("{path}.kind"), &params.kind)?;
+        builder.insert_resource(rule);
+        builder.insert_resource(MembraneRings::default());
+        builder.checkpoint_resource::<MembraneRings>("membrane_insertion.rings");
+        builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), when, insert::<D>);
+        Ok(())
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tessera::sim::RuleWhen;
 
     /// A ring of `n` membrane particles with one neighbour pair pulled `extra`
     /// apart, held fixed so that only the rule acts.
@@ -270,7 +270,12 @@ mod tests {
             b.add_particle(ParticleSpec::new(m, x).in_cell(CellId(2)));
         }
         let params: Params = serde_json::from_str(params).unwrap();
-        install(&mut b, &params, "rules[0].params", RuleWhen::default(), &kinds).unwrap();
+        MembraneInsertion::install(
+            &mut b,
+            &params,
+            &RuleSite { path: "rules[0].params", when: RuleWhen::default(), kinds: &kinds },
+        )
+        .unwrap();
         b
     }
 
@@ -366,7 +371,12 @@ mod tests {
             placed.push(x);
         }
         let params: Params = serde_json::from_str("{}").unwrap();
-        install(&mut b, &params, "rules[0].params", RuleWhen::default(), &kinds).unwrap();
+        MembraneInsertion::install(
+            &mut b,
+            &params,
+            &RuleSite { path: "rules[0].params", when: RuleWhen::default(), kinds: &kinds },
+        )
+        .unwrap();
         (b.build().unwrap(), placed)
     }
 

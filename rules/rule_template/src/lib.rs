@@ -8,13 +8,16 @@
 //! the outcome does not depend on thread count.
 //!
 //! To write your own rule, copy this crate and change four things:
-//! 1. [`Params`]: what a scene writes (serde, `deny_unknown_fields`, SI units).
+//! 1. [`Params`]: what a scene writes (serde, `deny_unknown_fields`, SI
+//!    units; `JsonSchema` puts them in the scene schema).
 //! 2. [`ContactSwitch::new`]: check the parameters, naming the field at fault.
 //! 3. [`switch`]: the system. It reads components through queries and asks for
 //!    changes through `Edits` (spawn, despawn, set_kind, set_radius), never by
 //!    mutating the world itself.
-//! 4. [`register`]: the name scenes use; add the call to the registry of the
-//!    program that runs your scenes (`tessera_cli::rules` for the command).
+//! 4. [`NAME`] and the [`Rule`] implementation: the name scenes use and the
+//!    installer, `install(builder, params, site)`. Register the rule in the
+//!    program that runs your scenes: `tessera_cli::Tessera::new().rule::<ContactSwitch>()`
+//!    (see `examples/custom_cli`).
 //!
 //! ```json
 //! {"rule": "contact_switch", "params": {"from": "C", "to": "N", "threshold": 1e-10}, "every": 10}
@@ -25,11 +28,12 @@ use bevy_ecs::{
     system::{Query, Res, ResMut},
 };
 use rand::RngExt;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use tessera::core::rng;
 use tessera::prelude::*;
-use tessera::scene::{RuleRegistry, SceneError};
-use tessera::sim::{Clock, Edits, RuleWhen, Seed};
+use tessera::scene::{Rule, RuleSite, SceneError};
+use tessera::sim::{Clock, Edits, Seed};
 
 /// The name scenes use.
 pub const NAME: &str = "contact_switch";
@@ -38,7 +42,7 @@ pub const NAME: &str = "contact_switch";
 const SWITCH: u64 = 0x636f_6e74_6163_7401;
 
 /// Parameters, as a scene writes them.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Params {
     /// The kind that switches.
@@ -107,32 +111,31 @@ pub fn switch<const D: usize>(
     }
 }
 
-/// Adds the rule to a simulation (which must track contact forces).
-pub fn install<const D: usize>(
-    builder: &mut SimBuilder<D>,
-    params: &Params,
-    path: &str,
-    when: RuleWhen,
-    kinds: &KindRegistry,
-) -> Result<(), SceneError> {
-    let rule = ContactSwitch::new(params, path, kinds)?;
-    // a scene may narrow a rule to some kinds (`rules[i].kinds`): check yours
-    tessera::scene::acts_on(&when, rule.from, &format!("{path}.from"), &params.from)?;
-    // particles may become `to`: the time step must allow for it
-    builder.expect_particles(rule.to, None);
-    builder.insert_resource(rule);
-    builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), when, switch::<D>);
-    Ok(())
-}
+impl Rule for ContactSwitch {
+    const NAME: &'static str = NAME;
+    type Params = Params;
 
-/// Registers the rule under [`NAME`].
-pub fn register<const D: usize>(registry: &mut RuleRegistry<D>) {
-    registry.register(NAME, install::<D>);
+    fn install<const D: usize, L: PairLaw>(
+        builder: &mut SimBuilder<D, L>,
+        params: &Params,
+        site: &RuleSite<'_>,
+    ) -> Result<(), SceneError> {
+        let (path, when, kinds) = (site.path, site.when.clone(), site.kinds);
+        let rule = ContactSwitch::new(params, path, kinds)?;
+        // a scene may narrow a rule to some kinds (`rules[i].kinds`): check yours
+        tessera::scene::acts_on(&when, rule.from, &format!("{path}.from"), &params.from)?;
+        // particles may become `to`: the time step must allow for it
+        builder.expect_particles(rule.to, None);
+        builder.insert_resource(rule);
+        builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), when, switch::<D>);
+        Ok(())
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tessera::sim::RuleWhen;
 
     /// `pairs` pairs of C particles pressed 20% into each other (far from the
     /// other pairs), under the rule.
@@ -146,7 +149,12 @@ mod tests {
             b.add_particle(ParticleSpec::new(c, Vector::<2>::new(x + 0.4e-6, 0.0)));
         }
         let params = Params { from: "C".into(), to: "N".into(), threshold, probability };
-        install(&mut b, &params, "rules[0].params", RuleWhen::default(), &kinds).unwrap();
+        ContactSwitch::install(
+            &mut b,
+            &params,
+            &RuleSite { path: "rules[0].params", when: RuleWhen::default(), kinds: &kinds },
+        )
+        .unwrap();
         b.build().unwrap()
     }
 
@@ -180,16 +188,20 @@ mod tests {
 
     #[test]
     fn scenes_reach_it_by_name() {
-        let mut registry = RuleRegistry::<2>::default();
-        register(&mut registry);
-        let install = registry.get(NAME).expect("registered");
+        let mut registry = tessera::scene::RuleRegistry::<PaperLaw>::new();
+        registry.register::<ContactSwitch>();
         let kinds = KindRegistry::paper();
+        let site = RuleSite { path: "rules[0].params", when: RuleWhen::default(), kinds: &kinds };
         let mut b = SimBuilder::<2>::new();
         let bad = serde_json::json!({"from": "C", "to": "N", "threshold": "high"});
-        let e = install(&bad, "rules[0].params", RuleWhen::default(), &kinds, &mut b).unwrap_err();
+        let e = registry.install(NAME, &mut b, &bad, &site).expect("registered").unwrap_err();
         assert!(e.to_string().starts_with("rules[0].params.threshold: invalid type"), "{e}");
         let good = serde_json::json!({"from": "C", "to": "N", "threshold": 1e-10});
-        install(&good, "rules[0].params", RuleWhen::default(), &kinds, &mut b).unwrap();
+        registry.install(NAME, &mut b, &good, &site).expect("registered").unwrap();
+        // its parameters' schema joins the scene schema
+        let schema = &registry.schemas()[0];
+        assert_eq!(schema.0, NAME);
+        assert!(schema.1["properties"]["threshold"].is_object(), "{}", schema.1);
     }
 
     #[test]

@@ -35,6 +35,7 @@ use steps::scene_walls;
 pub use steps::{expected_steps, phase_time_steps, total_steps};
 
 use crate::{
+    Tessera,
     error::{CliError, io},
     observe, scene_io,
 };
@@ -72,7 +73,7 @@ pub struct RunReport {
 const RESOLVED_SCENE_FILE: &str = "scene.resolved.json";
 
 /// Runs a scene as `tessera run` does.
-pub fn run(options: &RunOptions, interrupt: &AtomicBool) -> Result<RunReport, CliError> {
+pub fn run(command: &Tessera, options: &RunOptions, interrupt: &AtomicBool) -> Result<RunReport, CliError> {
     if let Some(dir) = options.resume.as_ref().filter(|d| !d.is_dir()) {
         return Err(CliError::BadInput(format!("--resume {}: not a run directory", dir.display())));
     }
@@ -82,8 +83,8 @@ pub fn run(options: &RunOptions, interrupt: &AtomicBool) -> Result<RunReport, Cl
         (None, None) => return Err(CliError::BadInput("a scene file is needed (or --resume DIR)".into())),
     };
     match scene.dimension {
-        2 => run_in::<2>(options, &scene, interrupt),
-        3 => run_in::<3>(options, &scene, interrupt),
+        2 => run_in::<2>(command, options, &scene, interrupt),
+        3 => run_in::<3>(command, options, &scene, interrupt),
         d => Err(CliError::BadInput(format!("dimension: must be 2 or 3, got {d}"))),
     }
 }
@@ -91,10 +92,15 @@ pub fn run(options: &RunOptions, interrupt: &AtomicBool) -> Result<RunReport, Cl
 /// Builds the scene, reads and checks a checkpoint to resume from (all
 /// before the run directory is touched, so a refused resume writes nothing),
 /// then takes the run directory and drives the run.
-fn run_in<const D: usize>(options: &RunOptions, scene: &Scene, interrupt: &AtomicBool) -> Result<RunReport, CliError> {
+fn run_in<const D: usize>(
+    command: &Tessera,
+    options: &RunOptions,
+    scene: &Scene,
+    interrupt: &AtomicBool,
+) -> Result<RunReport, CliError> {
     let started = Instant::now();
     let scene_value = serde_json::to_value(scene).map_err(|e| CliError::Other(e.to_string()))?;
-    let mut prepared = tessera_scene::prepare_with::<D>(scene, &crate::registry::rules::<D>())?;
+    let mut prepared = tessera_scene::prepare_with::<D>(scene, command.extensions())?;
     crate::memory::scene_fits(prepared.plan.particle_count, scene.numerics.resolution)?;
     // the stage clock costs nine clock reads per step (a fraction of a
     // microsecond against steps of milliseconds): every run reports where its
@@ -127,31 +133,42 @@ fn run_in<const D: usize>(options: &RunOptions, scene: &Scene, interrupt: &Atomi
     let _locked = out_dir::prepare(&options.out, options.resume.as_deref())?;
     // one entry into the thread pool for the whole run, not one per step
     sim.in_pool(|sim| {
-        drive(sim, &plan, &walls, expected, options, scene, &scene_value, checkpoint, out, interrupt, started)
+        let run = Driven { plan: &plan, walls: &walls, expected, options, scene, scene_value: &scene_value };
+        drive(sim, &run, checkpoint, out, interrupt, started, command.program())
     })
 }
 
+/// What a run drives: the plan, the walls as built, the steps expected, the
+/// options and the scene (as read and as written to `scene.resolved.json`).
+#[derive(Clone, Copy)]
+struct Driven<'a, const D: usize> {
+    plan: &'a Plan<D>,
+    walls: &'a [WallInfo<D>],
+    expected: u64,
+    options: &'a RunOptions,
+    scene: &'a Scene,
+    scene_value: &'a Value,
+}
+
 /// Runs a built simulation through the scene's phases, writing its outputs.
-#[allow(clippy::too_many_arguments)]
 fn drive<const D: usize>(
     sim: &mut Sim<D, PaperLaw>,
-    plan: &Plan<D>,
-    walls: &[WallInfo<D>],
-    expected: u64,
-    options: &RunOptions,
-    scene: &Scene,
-    scene_value: &Value,
+    run: &Driven<'_, D>,
     checkpoint: Option<Checkpoint<D>>,
     mut out: Outputs,
     interrupt: &AtomicBool,
     started: Instant,
+    program: &str,
 ) -> Result<RunReport, CliError> {
+    let Driven { plan, walls, expected, options, scene, scene_value } = *run;
     let dir = options.out.as_path();
     out_dir::subdirectories(dir, &["frames", "images"])?;
     let resolved_path = dir.join(RESOLVED_SCENE_FILE);
     let resolved_text = serde_json::to_string_pretty(&scene_value).unwrap_or_default();
     write_atomic(&resolved_path, resolved_text.as_bytes()).map_err(|e| io(&resolved_path, e))?;
+    let simulation = sim.describe();
     let provenance = json!({
+        "program": program,
         "tessera_version": env!("CARGO_PKG_VERSION"),
         "git_revision": env!("TESSERA_GIT_REVISION"),
         "seed": scene.seed,
@@ -160,9 +177,8 @@ fn drive<const D: usize>(
         "scene_file": options.scene.as_ref().map(|p| p.display().to_string()),
         "sets": options.sets,
         "resumed_from": options.resume.as_ref().map(|p| p.display().to_string()),
-        "simulation": sim.describe(),
-        "plugins": [],
-        "rules": [],
+        "rules": simulation["rules"],
+        "simulation": simulation,
     });
     let provenance_path = dir.join("provenance.json");
     write_atomic(&provenance_path, serde_json::to_string_pretty(&provenance).unwrap_or_default().as_bytes())
@@ -442,9 +458,10 @@ fn drive<const D: usize>(
     }
     if interrupted {
         return Err(CliError::Other(format!(
-            "interrupted at step {}; a checkpoint is in {}: continue with `tessera run --resume {}`",
+            "interrupted at step {}; a checkpoint is in {}: continue with `{} run --resume {}`",
             clock.step,
             dir.display(),
+            crate::shell::quote(program),
             crate::shell::quote(&dir.display().to_string())
         )));
     }

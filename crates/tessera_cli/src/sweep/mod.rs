@@ -17,10 +17,7 @@ use std::{
     time::Instant,
 };
 
-use crate::{
-    error::CliError,
-    run::{RunOptions, run},
-};
+use crate::{Tessera, error::CliError, run::RunOptions};
 
 /// What `tessera sweep` is asked to do.
 #[derive(Clone, Debug)]
@@ -60,7 +57,7 @@ pub struct SweepReport {
 /// Runs `tessera sweep`. A sweep whose runs did not all finish returns an
 /// error after writing what there is: exit code 3 when some went unstable, 1
 /// when some failed, were interrupted or have not run.
-pub fn sweep(options: &SweepOptions, interrupt: &AtomicBool) -> Result<SweepReport, CliError> {
+pub fn sweep(command: &Tessera, options: &SweepOptions, interrupt: &AtomicBool) -> Result<SweepReport, CliError> {
     let spec_file = || {
         options
             .sweep
@@ -70,20 +67,21 @@ pub fn sweep(options: &SweepOptions, interrupt: &AtomicBool) -> Result<SweepRepo
     let dir = match &options.mode {
         SweepMode::Plan(dir) => {
             let file = spec_file()?;
-            let planned = plan::write(file, &spec::read(file)?, dir)?;
+            let planned = plan::write(command, file, &spec::read(file)?, dir)?;
             eprintln!(
-                "planned {} runs in {}: submit with `cd {} && sbatch sweep.sbatch`, then `tessera sweep --collect {}`",
+                "planned {} runs in {}: submit with `cd {} && sbatch sweep.sbatch`, then `{} sweep --collect {}`",
                 planned.runs.len(),
                 dir.display(),
                 dir.display(),
+                command.program(),
                 dir.display()
             );
             return Ok(SweepReport { runs: planned.runs.len(), done: 0, dir: dir.clone() });
         }
         SweepMode::Run(dir) => {
             let file = spec_file()?;
-            let planned = plan::write(file, &spec::read(file)?, dir)?;
-            run_all(&planned, dir, options, interrupt)?;
+            let planned = plan::write(command, file, &spec::read(file)?, dir)?;
+            run_all(command, &planned, dir, options, interrupt)?;
             dir
         }
         SweepMode::Collect(dir) => dir,
@@ -111,7 +109,13 @@ pub fn sweep(options: &SweepOptions, interrupt: &AtomicBool) -> Result<SweepRepo
 }
 
 /// Runs every planned run, `jobs` at a time, each from its resolved scene.
-fn run_all(plan: &plan::Plan, dir: &Path, options: &SweepOptions, interrupt: &AtomicBool) -> Result<(), CliError> {
+fn run_all(
+    command: &Tessera,
+    plan: &plan::Plan,
+    dir: &Path,
+    options: &SweepOptions,
+    interrupt: &AtomicBool,
+) -> Result<(), CliError> {
     let jobs = match options.jobs {
         0 => std::thread::available_parallelism().map_or(1, usize::from),
         n => n,
@@ -138,7 +142,7 @@ fn run_all(plan: &plan::Plan, dir: &Path, options: &SweepOptions, interrupt: &At
                         resume: None,
                         progress: false,
                     };
-                    let outcome = match run(&opts, interrupt) {
+                    let outcome = match command.run(&opts, interrupt) {
                         Ok(r) => format!("done: {} steps", r.steps),
                         Err(e) => {
                             if !out.join("summary.json").exists() {

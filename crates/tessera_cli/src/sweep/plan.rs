@@ -9,7 +9,10 @@ use serde::{Deserialize, Serialize};
 use tessera_io::write_atomic;
 
 use super::spec::{self, PlannedRun, SlurmOptions, SweepSpec};
-use crate::error::{CliError, io};
+use crate::{
+    Tessera,
+    error::{CliError, io},
+};
 
 /// The plan's file name inside the sweep directory.
 pub const PLAN_FILE: &str = "plan.json";
@@ -52,6 +55,14 @@ pub struct Plan {
     /// What `sweep.sbatch` asks Slurm for.
     #[serde(default)]
     pub slurm: SlurmOptions,
+    /// The program that planned the sweep and that `sweep.sbatch` runs
+    /// (`tessera`, or a program built on it with rules of its own).
+    #[serde(default = "standard_program")]
+    pub program: String,
+}
+
+fn standard_program() -> String {
+    "tessera".into()
 }
 
 impl Plan {
@@ -69,12 +80,14 @@ impl Plan {
 /// Writes the plan of `spec` (read from `sweep_file`) into `dir`, which must be
 /// new or empty: every run's scene is resolved and checked first, so nothing
 /// is written for a sweep with a bad run.
-pub fn write(sweep_file: &Path, spec: &SweepSpec, dir: &Path) -> Result<Plan, CliError> {
+pub fn write(command: &Tessera, sweep_file: &Path, spec: &SweepSpec, dir: &Path) -> Result<Plan, CliError> {
     let scene_file = spec::scene_path(sweep_file, spec);
     let base = crate::scene_io::load(&scene_file, &spec.sets, None)?;
     let runs = spec::expand(spec, base.seed);
-    let scenes: Vec<String> =
-        runs.iter().map(|run| spec::resolved_scene(&scene_file, run)).collect::<Result<_, _>>()?;
+    let scenes: Vec<String> = runs
+        .iter()
+        .map(|run| spec::resolved_scene(command.extensions(), &scene_file, run))
+        .collect::<Result<_, _>>()?;
     if dir.exists() && fs::read_dir(dir).map_err(|e| io(dir, e))?.next().is_some() {
         return Err(CliError::BadInput(format!(
             "{}: the sweep directory exists and is not empty; choose a new one (nothing was overwritten)",
@@ -100,6 +113,7 @@ pub fn write(sweep_file: &Path, spec: &SweepSpec, dir: &Path) -> Result<Plan, Cl
         columns: last * spec.seeds.len().max(1),
         runs,
         slurm: spec.slurm.clone(),
+        program: command.program().to_string(),
     };
     for (run, text) in plan.runs.iter().zip(&scenes) {
         let path = dir.join(Plan::scene_of(run));
@@ -159,14 +173,15 @@ fn slurm_script(plan: &Plan) -> String {
 # The sweep `{name}`: {n} runs of {scene}, one per array task.
 # Submit it from this directory, then gather the results:
 #   cd <this directory> && sbatch sweep.sbatch
-#   tessera sweep --collect <this directory>
-# Set TESSERA to the tessera binary if it is not on PATH; each task uses
+#   {program_comment} sweep --collect <this directory>
+# Set TESSERA to the {program_comment} binary if it is not on PATH; each task uses
 # --cpus-per-task threads (results do not depend on the thread count).
 # {lead} s before the time limit Slurm sends SIGTERM: the run writes its
 # checkpoint and summary (status interrupted); submitting the script again
 # resumes every run that has a checkpoint; a finished run is left as it is.
 set -euo pipefail
-TESSERA="${{TESSERA:-tessera}}"
+PROGRAM={program}
+TESSERA="${{TESSERA:-$PROGRAM}}"
 RUN=$(printf 'run_%0{width}d' "$SLURM_ARRAY_TASK_ID")
 THREADS="${{SLURM_CPUS_PER_TASK:-1}}"
 if [ -f "runs/$RUN/summary.json" ] && grep -q '"status": "done"' "runs/$RUN/summary.json"; then
@@ -186,5 +201,7 @@ exec "$TESSERA" run "scenes/$RUN.json" --out "runs/$RUN" --threads "$THREADS"
         time = slurm.time,
         mem = slurm.mem,
         lead = slurm.signal_lead_s,
+        program = crate::shell::quote(&plan.program),
+        program_comment = comment_text(&plan.program),
     )
 }

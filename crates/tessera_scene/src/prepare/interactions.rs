@@ -29,10 +29,14 @@ impl Matrix {
 }
 
 /// The interaction matrix of a scene.
-pub(super) fn interactions(scene: &Scene, kinds: &KindRegistry) -> Result<Matrix, SceneError> {
+pub(super) fn interactions(
+    scene: &Scene,
+    kinds: &KindRegistry,
+    added: &[PairSpec<PaperOverride>],
+) -> Result<Matrix, SceneError> {
     let section = &scene.interactions;
     let mut base = match section.base {
-        InteractionBase::Table1 => InteractionSpec::paper().pairs,
+        InteractionBase::Table1 => InteractionSpec::paper().pairs.into_iter().chain(added.iter().cloned()).collect(),
         InteractionBase::None => Vec::new(),
     };
     let mut own = Vec::new();
@@ -182,7 +186,7 @@ mod tests {
         assert_eq!(child, parent);
         // a copy of every pair naming M: M-M gives M2-M and M2-M2, M-X gives M2-X
         let scene = pressed("M2", &[r#"kinds.set.M2={"like": "M"}"#]);
-        let matrix = super::interactions(&scene, &kinds(&scene).unwrap()).unwrap();
+        let matrix = super::interactions(&scene, &kinds(&scene).unwrap(), &[]).unwrap();
         let mut copied: Vec<String> = matrix
             .spec
             .pairs
@@ -217,13 +221,14 @@ mod tests {
     fn a_kind_may_opt_out_of_its_parents_pairs_or_remove_one() {
         let alone = pressed("M2", &[r#"kinds.set.M2={"like": "M", "copy_pairs": false}"#]);
         assert_eq!(forces(&alone), [0.0, 0.0]);
-        let matrix = super::interactions(&alone, &kinds(&alone).unwrap()).unwrap();
+        let matrix = super::interactions(&alone, &kinds(&alone).unwrap(), &[]).unwrap();
         assert_eq!(matrix.unpaired(&kinds(&alone).unwrap()), ["M2"]);
         let removed = pressed("M2", &[r#"kinds.set.M2={"like": "M"}"#, r#"interactions.remove=[["C", "M2"]]"#]);
         assert_eq!(forces(&removed), [0.0, 0.0]);
         let e = super::interactions(
             &pressed("M2", &[r#"kinds.set.M2={"like": "M"}"#, r#"interactions.remove=[["N", "M2"]]"#]),
             &kinds(&alone).unwrap(),
+            &[],
         )
         .err()
         .unwrap();

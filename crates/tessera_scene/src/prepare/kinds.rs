@@ -6,7 +6,7 @@ use tessera_core::{KindId, KindParams, KindRegistry, Real};
 
 use crate::geometry::resolution;
 use crate::validate::err;
-use crate::{KindBase, KindEntry, Scene, SceneError, material};
+use crate::{Extensions, KindBase, KindEntry, Scene, SceneError, material};
 
 /// Applies an entry's fields to `k`.
 fn apply_entry(k: &mut KindParams, e: &KindEntry) {
@@ -62,9 +62,14 @@ fn unused_colour(kinds: &KindRegistry) -> [u8; 3] {
 
 /// The kinds of a scene: base, then materials, then `set`.
 pub fn kinds(scene: &Scene) -> Result<KindRegistry, SceneError> {
+    scene_kinds(scene, &Extensions::default())
+}
+
+/// [`kinds`], with the kinds a program adds to the `paper` base.
+pub(super) fn scene_kinds(scene: &Scene, extensions: &Extensions) -> Result<KindRegistry, SceneError> {
     let section = &scene.kinds;
     let mut kinds = match section.base {
-        KindBase::Paper => KindRegistry::paper(),
+        KindBase::Paper => extensions.kinds()?,
         KindBase::None => KindRegistry::empty(),
     };
     for (i, name) in section.materials.iter().enumerate() {

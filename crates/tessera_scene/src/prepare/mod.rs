@@ -17,7 +17,7 @@ pub use protocol::{CompressionStop, Interval, PhaseStop, PreparedPhase};
 
 use crate::geometry::{MAX_PARTICLES, particles};
 use crate::validate::{err, kind_id, list, positive, vector};
-use crate::{ColourBy, IntegratorName, RuleRegistry, Scene, SceneError};
+use crate::{ColourBy, Extensions, IntegratorName, RuleSite, Scene, SceneError};
 use interactions::interactions;
 use law::{law, wall_drag_default};
 use protocol::{outputs_intervals, phases};
@@ -109,18 +109,18 @@ fn engine_error(e: BuildError, pair_origins: &[String]) -> SceneError {
 
 /// Checks a resolved scene and turns it into a simulation builder, phases and
 /// outputs for dimension `D` (which must equal `scene.dimension`). A scene that
-/// names rules needs [`prepare_with`] and a registry that knows them.
+/// names rules needs [`prepare_with`] and extensions that know them.
 pub fn prepare<const D: usize>(scene: &Scene) -> Result<Prepared<D>, SceneError> {
-    prepare_with(scene, &RuleRegistry::default())
+    prepare_with(scene, &Extensions::default())
 }
 
 /// [`prepare`], with the rules the scene may name.
-pub fn prepare_with<const D: usize>(scene: &Scene, rules: &RuleRegistry<D>) -> Result<Prepared<D>, SceneError> {
+pub fn prepare_with<const D: usize>(scene: &Scene, extensions: &Extensions) -> Result<Prepared<D>, SceneError> {
     if usize::from(scene.dimension) != D {
         return Err(err("dimension", scene.dimension, format!("this builder makes {D}D scenes")));
     }
-    let kinds = kinds(scene)?;
-    let matrix = interactions(scene, &kinds)?;
+    let kinds = kinds::scene_kinds(scene, extensions)?;
+    let matrix = interactions(scene, &kinds, extensions.pairs())?;
     let unpaired_kinds = matrix.unpaired(&kinds);
     let numerics = &scene.numerics;
     let integrator = match numerics.integrator {
@@ -181,14 +181,15 @@ pub fn prepare_with<const D: usize>(scene: &Scene, rules: &RuleRegistry<D>) -> R
 
     for (i, entry) in scene.rules.iter().enumerate() {
         let path = format!("rules[{i}]");
-        let install = rules.get(&entry.rule).ok_or_else(|| {
+        let rules = &extensions.rules;
+        if !rules.names().contains(&entry.rule.as_str()) {
             let known = rules.names();
-            err(
+            return Err(err(
                 format!("{path}.rule"),
                 format!("{:?}", entry.rule),
                 format!("names no rule (known: {})", if known.is_empty() { "none".into() } else { known.join(", ") }),
-            )
-        })?;
+            ));
+        }
         if scene.rules[..i].iter().any(|earlier| earlier.rule == entry.rule) {
             return Err(err(
                 format!("{path}.rule"),
@@ -213,7 +214,11 @@ pub fn prepare_with<const D: usize>(scene: &Scene, rules: &RuleRegistry<D>) -> R
             );
         }
         let when = RuleWhen { every: entry.every, phases: entry.phases.clone(), kinds: on };
-        install(&entry.params, &format!("{path}.params"), when, &kinds, &mut builder)?;
+        let params_path = format!("{path}.params");
+        let site = RuleSite { path: &params_path, when, kinds: &kinds };
+        if let Some(installed) = rules.install(&entry.rule, &mut builder, &entry.params, &site) {
+            installed?;
+        }
     }
 
     let particles = particles::<D>(scene, &kinds).map_err(|e| {
