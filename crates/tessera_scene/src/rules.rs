@@ -176,7 +176,7 @@ impl<L: PairLaw> RuleRegistry<L> {
 /// use tessera_core::KindRegistry;
 /// use tessera_mechanics::{PairSpec, PaperOverride, RelationSelector};
 /// let paper = KindRegistry::paper();
-/// let mut extensions = tessera_scene::Extensions::default();
+/// let mut extensions: tessera_scene::Extensions = Default::default();
 /// let fibre = tessera_core::KindParams { name: "F".into(), ..paper.get(paper.id("C").unwrap()).clone() };
 /// extensions.kind(fibre).pair(PairSpec {
 ///     a: "F".into(),
