@@ -7,7 +7,7 @@ use std::{fmt::Write, path::Path};
 
 use tessera_core::KindId;
 use tessera_mechanics::anchoring::Tie;
-use tessera_scene::{Extensions, PreparedPhase, Scene};
+use tessera_scene::{Extensions, PreparedPhase, Scene, SceneLaw};
 
 use crate::{
     error::CliError,
@@ -16,17 +16,22 @@ use crate::{
 };
 
 /// Checks the scene and returns the report text.
-pub fn check(extensions: &Extensions, path: &Path, sets: &[String], seed: Option<u64>) -> Result<String, CliError> {
+pub fn check<L: SceneLaw>(
+    extensions: &Extensions<L>,
+    path: &Path,
+    sets: &[String],
+    seed: Option<u64>,
+) -> Result<String, CliError> {
     let scene = scene_io::load(path, sets, seed)?;
     match scene.dimension {
-        2 => report::<2>(extensions, &scene),
-        3 => report::<3>(extensions, &scene),
+        2 => report::<2, L>(extensions, &scene),
+        3 => report::<3, L>(extensions, &scene),
         d => Err(CliError::BadInput(format!("dimension: must be 2 or 3, got {d}"))),
     }
 }
 
-fn report<const D: usize>(extensions: &Extensions, scene: &Scene) -> Result<String, CliError> {
-    let prepared = tessera_scene::prepare_with::<D>(scene, extensions)?;
+fn report<const D: usize, L: SceneLaw>(extensions: &Extensions<L>, scene: &Scene) -> Result<String, CliError> {
+    let prepared = tessera_scene::prepare_with::<D, L>(scene, extensions)?;
     crate::memory::scene_fits(prepared.plan.particle_count, scene.numerics.resolution)?;
     let (mut sim, plan) = prepared.build()?;
     let mut counts = vec![0usize; sim.kinds().len()];
@@ -121,7 +126,10 @@ fn report<const D: usize>(extensions: &Extensions, scene: &Scene) -> Result<Stri
 /// (or one second) of the scene as built, on the threads a run takes by
 /// default. The first steps of a run; rules that grow the scene, and the
 /// phases' own steps, change it later.
-fn wall_time_line<const D: usize>(sim: &mut tessera_sim::Sim<D, tessera_mechanics::PaperLaw>, total: u64) -> String {
+fn wall_time_line<const D: usize, L: tessera_mechanics::PairLaw>(
+    sim: &mut tessera_sim::Sim<D, L>,
+    total: u64,
+) -> String {
     let started = std::time::Instant::now();
     let mut taken = 0u64;
     while taken < 20.min(total) && started.elapsed().as_secs_f64() < 1.0 {

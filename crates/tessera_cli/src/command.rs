@@ -16,8 +16,8 @@ use std::{
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 use tessera_core::KindParams;
-use tessera_mechanics::{PairSpec, PaperOverride};
-use tessera_scene::{ColourBy, Extensions, Rule};
+use tessera_mechanics::{PairSpec, PaperLaw};
+use tessera_scene::{ColourBy, Extensions, Rule, SceneLaw};
 
 use crate::{BenchOptions, CliError, RunOptions, RunReport, SweepMode, SweepOptions, SweepReport};
 
@@ -42,8 +42,13 @@ use crate::{BenchOptions, CliError, RunOptions, RunReport, SweepMode, SweepOptio
 ///     command.main()
 /// }
 /// ```
-pub struct Tessera {
-    extensions: Extensions,
+///
+/// The command is generic over the pair law: `Tessera::new()` reads scenes
+/// of the paper's law, `Tessera::<MyLaw>::with_law()` scenes whose `law`
+/// section and pair overrides are `MyLaw`'s (it implements
+/// `tessera_scene::SceneLaw`).
+pub struct Tessera<L: SceneLaw = PaperLaw> {
+    extensions: Extensions<L>,
     program: String,
 }
 
@@ -54,8 +59,17 @@ impl Default for Tessera {
 }
 
 impl Tessera {
-    /// The standard command: Tessera's bundled rules, the paper's kinds and Table 1.
+    /// The standard command: Tessera's bundled rules, the paper's law and
+    /// kinds, and Table 1.
     pub fn new() -> Self {
+        Self::with_law()
+    }
+}
+
+impl<L: SceneLaw> Tessera<L> {
+    /// The command for scenes of the pair law `L`, with Tessera's bundled
+    /// rules (which install into any law) and the paper's kinds.
+    pub fn with_law() -> Self {
         Self { extensions: crate::registry::standard(), program: "tessera".into() }
     }
 
@@ -79,14 +93,14 @@ impl Tessera {
         self
     }
 
-    /// Adds an interacting pair to Table 1's base matrix.
-    pub fn pair(&mut self, pair: PairSpec<PaperOverride>) -> &mut Self {
+    /// Adds an interacting pair to the law's base matrix (`table1`).
+    pub fn pair(&mut self, pair: PairSpec<L::Override>) -> &mut Self {
         self.extensions.pair(pair);
         self
     }
 
     /// What the command adds to the scenes it reads.
-    pub fn extensions(&self) -> &Extensions {
+    pub fn extensions(&self) -> &Extensions<L> {
         &self.extensions
     }
 
@@ -275,7 +289,7 @@ impl From<Colour> for ColourBy {
     }
 }
 
-fn execute(command: &Tessera, cli: Cli) -> Result<(), CliError> {
+fn execute<L: SceneLaw>(command: &Tessera<L>, cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Run { scene, out, threads, seed, sets, resume } => {
             let interrupt = interrupt_flag();

@@ -2,10 +2,10 @@
 //! Tessera. A program built on the command adds its own to these
 //! ([`crate::Tessera::rule`]).
 
-use tessera_scene::Extensions;
+use tessera_scene::{Extensions, SceneLaw};
 
-/// Every rule a scene run by the standard command may name.
-pub fn standard() -> Extensions {
+/// Every rule a scene run by the standard command may name, for the law `L`.
+pub fn standard<L: SceneLaw>() -> Extensions<L> {
     let mut extensions = Extensions::default();
     extensions
         .rule::<growth_division::GrowthDivision>()

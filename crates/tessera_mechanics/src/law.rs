@@ -32,6 +32,7 @@ pub fn unused_lanes_note() -> Option<&'static str> {
     None
 }
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
 use tessera_core::{KindParams, ParameterError, Real};
 
@@ -176,7 +177,7 @@ pub trait PairLaw: Clone + fmt::Debug + Send + Sync + 'static {
 ///
 /// In SI, `k^a R alpha` is N*m, not N; the paper does not say which reading it
 /// used (see `docs/units.md`). Each reading is a named option.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum AttractionUnits {
     /// `P = k R_IJ alpha` in SI as printed (the result, in N*m, taken as newtons).
@@ -207,7 +208,7 @@ impl AttractionUnits {
 /// the plane, that constant pull inside delta = 2 um outweighs the Hertz
 /// repulsion (`docs/units.md`, "The reading `paper2015`"), and a cell built from
 /// Tables 2-4 contracts. Each reading is a named option.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum AttractionRange {
     /// F^a for every pair inside the influence radius, `alpha >= -delta` (eq 4's text).
@@ -234,7 +235,7 @@ impl AttractionRange {
 /// that adhesion between cells "can be easily controlled by modifying the
 /// spring constant k_M^a and an influence radius delta_M", which it cannot be
 /// while F_M^a holds every junction. Each reading is a named option.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum AttractionScope {
     /// F^a between particles of one kind, in one cell or in two.
@@ -333,7 +334,7 @@ impl PaperCoefficients {
 
 /// Per-pair replacements for [`PaperLaw`] coefficients (Figs 3-4 and 9-11 set
 /// cell-cell and cell-BM adhesion this way). Absent fields keep the mixed value.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PaperOverride {
     /// Replaces F^a for both directions of the pair, N.

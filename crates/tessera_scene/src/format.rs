@@ -39,9 +39,10 @@ pub struct Scene {
     /// Particle kinds and their parameters.
     #[serde(default)]
     pub kinds: KindsSection,
-    /// The pair law's options.
-    #[serde(default)]
-    pub law: LawSection,
+    /// The pair law's options: for the paper's law, a [`crate::LawSection`]
+    /// (a program built on another law reads its own section here).
+    #[serde(default = "empty_section")]
+    pub law: serde_json::Value,
     /// Which kind pairs interact, with per-pair overrides.
     #[serde(default)]
     pub interactions: InteractionsSection,
@@ -73,6 +74,10 @@ pub struct Scene {
     /// What the run writes, and how often.
     #[serde(default)]
     pub outputs: Outputs,
+}
+
+fn empty_section() -> serde_json::Value {
+    serde_json::Value::Object(serde_json::Map::new())
 }
 
 /// A box repeated along every axis.
@@ -188,75 +193,6 @@ pub struct KindEntry {
     pub colour: Option<[u8; 3]>,
 }
 
-/// Options of the paper's pair law (eqs 1-7). A named `reading` sets every
-/// option the section leaves out; without one, an option left out takes its
-/// first-listed value (`micrometre_lengths`, `influence`, `any_cell`).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct LawSection {
-    /// A named reading of the paper (`paper2015`, `docs/units.md`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reading: Option<LawReadingName>,
-    /// Reading of the linear attraction branch k R* alpha (see `docs/units.md`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub attraction_units: Option<AttractionUnitsName>,
-    /// Where the constant attraction F^a acts: `influence` (every pair inside
-    /// delta, eq 4's text) or `contact` (overlapping pairs only).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub attraction_range: Option<AttractionRangeName>,
-    /// Between which particles of one kind F^a acts: `any_cell`, or
-    /// `same_cell` (pairs across two cells then adhere through k^a and delta alone).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub attraction_scope: Option<AttractionScopeName>,
-}
-
-/// A named reading of the paper's law: one value for each of the law's options.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum LawReadingName {
-    /// The reading chosen by the measurements of `docs/units.md`: F^a only in
-    /// contact and only inside one cell, the linear branch read `k alpha`
-    /// (adhesion pairs name their micrometre reading per pair), and a
-    /// basement-membrane wall outside eq 11's drag neighbours unless its
-    /// `drag` says otherwise.
-    Paper2015,
-}
-
-/// Where the constant attraction F^a of eq 1 acts.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum AttractionRangeName {
-    /// Every pair inside the influence radius (`alpha >= -delta`).
-    #[default]
-    Influence,
-    /// Pairs in contact only (`alpha >= 0`).
-    Contact,
-}
-
-/// Between which particles of one kind F^a acts.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum AttractionScopeName {
-    /// One kind, in one cell or in two.
-    #[default]
-    AnyCell,
-    /// One kind in one cell only.
-    SameCell,
-}
-
-/// Reading of the linear attraction branch of eq 4.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum AttractionUnitsName {
-    /// P = k R* alpha in SI as printed (N m taken as N).
-    SiLiteral,
-    /// P = k alpha.
-    SiWithoutRadius,
-    /// `P = k R*[um] alpha[um]`: lengths in micrometres, result in newtons.
-    #[default]
-    MicrometreLengths,
-}
-
 /// The interaction matrix.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -284,33 +220,22 @@ pub enum InteractionBase {
     None,
 }
 
-/// One interacting pair.
+/// One interacting pair: its kinds and relation, and the pair law's
+/// overrides of the mixed coefficients (for the paper's law, the fields of
+/// a `PaperOverride`: `attraction_force`, `influence_radius`,
+/// `attraction_stiffness`, `repulsion_stiffness`, `attraction_units`,
+/// `attraction_range`). The law reads and checks them when the scene is
+/// prepared, so an unknown or mistyped one is refused there, by its path.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
 pub struct PairEntry {
     /// The two kinds (in either order).
     pub kinds: [String; 2],
     /// Which pairs the entry applies to: `any`, `same_cell` or `other_cell`.
     #[serde(default)]
     pub relation: RelationName,
-    /// Replaces F^a for the pair, N.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub attraction_force: Option<f64>,
-    /// Replaces delta for the pair, m.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub influence_radius: Option<f64>,
-    /// Replaces the mixed attraction spring k^a_IJ, N/m.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub attraction_stiffness: Option<f64>,
-    /// Replaces the mixed Hertz stiffness k^r_IJ, Pa.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub repulsion_stiffness: Option<f64>,
-    /// Reads this pair's linear attraction in other units than `law.attraction_units`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub attraction_units: Option<AttractionUnitsName>,
-    /// Where this pair's F^a acts, in place of `law.attraction_range`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub attraction_range: Option<AttractionRangeName>,
+    /// The law's overrides for the pair, by field name.
+    #[serde(flatten)]
+    pub overrides: serde_json::Map<String, serde_json::Value>,
 }
 
 /// How two particles relate through their cells.

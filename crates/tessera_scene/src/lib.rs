@@ -42,48 +42,78 @@ pub use error::SceneError;
 pub use format::*;
 pub use geometry::MAX_PARTICLES;
 pub use load::{apply_set, load_scene, scene_from_value};
-pub use prepare::{CompressionStop, Interval, PhaseStop, Plan, Prepared, PreparedPhase, kinds, prepare, prepare_with};
+pub use prepare::{
+    CompressionStop, Interval, LawReadingName, LawSection, PhaseStop, Plan, Prepared, PreparedPhase, SceneLaw, kinds,
+    prepare, prepare_with,
+};
 pub use presets::{Material, material, materials};
 pub use resolve::resolve;
 pub use rules::{Extensions, Rule, RuleRegistry, RuleSite, acts_on, kind_named, rule_params};
 pub use strict_json::parse_strict_json;
 
-/// The JSON Schema of the scene format, for editors and `tessera schema`.
+/// The JSON Schema of the scene format for the paper's law, with no rules'
+/// parameters ([`schema_with`] adds a program's rules, or another law).
 pub fn schema() -> serde_json::Value {
-    serde_json::to_value(schemars::schema_for!(Scene)).unwrap_or_default()
+    schema_with(&Extensions::<tessera_mechanics::PaperLaw>::default())
 }
 
-/// [`schema`], with a rule entry's `params` checked against the schema of
-/// the parameters of the rule it names, for every rule `extensions` knows.
+/// The JSON Schema of the scenes a program reads: the scene format with the
+/// law's own `law` section and pair overrides, and a rule entry's `params`
+/// checked against the parameters of the rule it names, for every rule
+/// `extensions` knows.
 ///
 /// ```
-/// let schema = tessera_scene::schema_with(&tessera_scene::Extensions::default());
-/// assert_eq!(schema, tessera_scene::schema(), "no rules: nothing to add");
+/// let schema = tessera_scene::schema();
+/// let pair = &schema["$defs"]["PairEntry"]["properties"];
+/// assert!(pair["influence_radius"].is_object(), "the paper law's overrides");
+/// assert!(schema["properties"]["law"]["properties"]["reading"].is_object());
 /// ```
-pub fn schema_with(extensions: &Extensions) -> serde_json::Value {
-    let mut schema = schema();
-    let rules = extensions.rules.schemas();
-    if rules.is_empty() {
-        return schema;
-    }
-    let mut variants = Vec::new();
-    for (name, mut params) in rules {
-        // a rule's own definitions move to the root, where its `$ref`s point
-        if let Some(serde_json::Value::Object(defs)) = params.as_object_mut().and_then(|p| p.remove("$defs"))
-            && let Some(root) = schema.get_mut("$defs").and_then(serde_json::Value::as_object_mut)
+pub fn schema_with<L: SceneLaw>(extensions: &Extensions<L>) -> serde_json::Value {
+    use serde_json::{Value, json};
+    let mut schema = serde_json::to_value(schemars::schema_for!(Scene)).unwrap_or_default();
+    // the definitions a law's or a rule's schema brings move to the root,
+    // where its `$ref`s point
+    let hoist = |mut part: Value, schema: &mut Value| {
+        if let Some(Value::Object(defs)) = part.as_object_mut().and_then(|p| p.remove("$defs"))
+            && let Some(root) = schema.get_mut("$defs").and_then(Value::as_object_mut)
         {
             root.extend(defs);
         }
-        if let Some(p) = params.as_object_mut() {
+        if let Some(p) = part.as_object_mut() {
             p.remove("$schema");
+            p.remove("title");
         }
-        variants.push(serde_json::json!({
+        part
+    };
+    let section = hoist(serde_json::to_value(schemars::schema_for!(L::Section)).unwrap_or_default(), &mut schema);
+    if let Some(law) = schema.pointer_mut("/properties/law") {
+        let description = law.get("description").cloned();
+        *law = section;
+        if let (Some(d), Some(o)) = (description, law.as_object_mut()) {
+            o.insert("description".into(), d);
+        }
+    }
+    let overrides = hoist(serde_json::to_value(schemars::schema_for!(L::Override)).unwrap_or_default(), &mut schema);
+    if let Some(entry) = schema.pointer_mut("/$defs/PairEntry").and_then(Value::as_object_mut) {
+        if let (Some(Value::Object(props)), Some(Value::Object(own))) =
+            (entry.get_mut("properties"), overrides.get("properties"))
+        {
+            props.extend(own.clone());
+        }
+        entry.insert("additionalProperties".into(), Value::Bool(false));
+    }
+    let mut variants = Vec::new();
+    for (name, params) in extensions.rules.schemas() {
+        let params = hoist(params, &mut schema);
+        variants.push(json!({
             "properties": {"rule": {"const": name}, "params": params},
             "required": ["rule"],
         }));
     }
-    if let Some(entry) = schema.pointer_mut("/$defs/RuleEntry").and_then(serde_json::Value::as_object_mut) {
-        entry.insert("oneOf".into(), serde_json::Value::Array(variants));
+    if !variants.is_empty()
+        && let Some(entry) = schema.pointer_mut("/$defs/RuleEntry").and_then(Value::as_object_mut)
+    {
+        entry.insert("oneOf".into(), Value::Array(variants));
     }
     schema
 }

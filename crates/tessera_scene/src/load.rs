@@ -53,31 +53,39 @@ pub fn scene_from_value(value: Value) -> Result<Scene, SceneError> {
 /// micrometres too.
 const LARGEST_SI_LENGTH_IN_UM_SCENE: f64 = 1e-3;
 
-/// In a `length_unit: "um"` scene, kind and pair lengths are still SI; a value
-/// of a millimetre or more there is refused as a unit mistake.
+/// In a `length_unit: "um"` scene, kind and pair lengths are still SI; a
+/// value of a millimetre or more there is refused as a unit mistake. The
+/// pairs' lengths are checked by name before the law reads them (the
+/// scene is in metres by then): `influence_radius`, the paper law's.
 fn check_si_lengths(scene: &Scene) -> Result<(), SceneError> {
-    if scene.length_unit != crate::LengthUnit::Micrometre {
-        return Ok(());
-    }
-    let check = |path: String, v: Option<f64>| match v {
-        Some(v) if v.abs() >= LARGEST_SI_LENGTH_IN_UM_SCENE => Err(SceneError::new(
-            path,
-            v,
-            format!(
-                "is {v} m: kind and pair parameters are SI (metres) even where length_unit is \"um\" (did you mean {:e}?)",
-                v * 1e-6
-            ),
-        )),
-        _ => Ok(()),
-    };
     for (name, k) in &scene.kinds.set {
-        check(format!("kinds.set.{name}.radius"), k.radius)?;
-        check(format!("kinds.set.{name}.influence_radius"), k.influence_radius)?;
+        si_length(&format!("kinds.set.{name}.radius"), k.radius, scene.length_unit)?;
+        si_length(&format!("kinds.set.{name}.influence_radius"), k.influence_radius, scene.length_unit)?;
     }
     for (i, p) in scene.interactions.pairs.iter().enumerate() {
-        check(format!("interactions.pairs[{i}].influence_radius"), p.influence_radius)?;
+        let radius = p.overrides.get("influence_radius").and_then(Value::as_f64);
+        si_length(&format!("interactions.pairs[{i}].influence_radius"), radius, scene.length_unit)?;
     }
     Ok(())
+}
+
+/// Refuses an SI length `v` at `path` of a millimetre or more in a scene
+/// whose geometry is in micrometres: kind and pair parameters are SI even
+/// there, and such a value is a micrometre written where metres belong.
+fn si_length(path: &str, v: Option<f64>, unit: crate::LengthUnit) -> Result<(), SceneError> {
+    match v {
+        Some(v) if unit == crate::LengthUnit::Micrometre && v.abs() >= LARGEST_SI_LENGTH_IN_UM_SCENE => {
+            Err(SceneError::new(
+                path,
+                v,
+                format!(
+                    "is {v} m: kind and pair parameters are SI (metres) even where length_unit is \"um\" (did you mean {:e}?)",
+                    v * 1e-6
+                ),
+            ))
+        }
+        _ => Ok(()),
+    }
 }
 
 fn kind_of(v: &Value) -> &'static str {

@@ -5,7 +5,7 @@
 use std::collections::BTreeSet;
 
 use tessera_core::{ParticleId, Real, Vector};
-use tessera_mechanics::{PaperLaw, anchoring::Tie};
+use tessera_mechanics::{PairLaw, anchoring::Tie};
 use tessera_scene::Plan;
 use tessera_sim::Sim;
 
@@ -56,7 +56,7 @@ pub(super) struct WallInfo<const D: usize> {
     reference_length: Option<Real>,
 }
 
-pub(super) fn wall_infos<const D: usize>(sim: &Sim<D, PaperLaw>, plan: &Plan<D>) -> Vec<WallInfo<D>> {
+pub(super) fn wall_infos<const D: usize, L: PairLaw>(sim: &Sim<D, L>, plan: &Plan<D>) -> Vec<WallInfo<D>> {
     sim.walls()
         .iter()
         .enumerate()
@@ -76,7 +76,7 @@ pub(super) fn wall_infos<const D: usize>(sim: &Sim<D, PaperLaw>, plan: &Plan<D>)
         .collect()
 }
 
-pub(super) fn travel<const D: usize>(sim: &Sim<D, PaperLaw>, info: &WallInfo<D>, index: usize) -> Real {
+pub(super) fn travel<const D: usize, L: PairLaw>(sim: &Sim<D, L>, info: &WallInfo<D>, index: usize) -> Real {
     let w = &sim.walls()[index];
     (w.origin + w.velocity * sim.clock().time - info.start).dot(&info.normal)
 }
@@ -103,7 +103,7 @@ pub(super) struct Ties {
 }
 
 impl Ties {
-    pub(super) fn read<const D: usize>(sim: &Sim<D, PaperLaw>, frame: &tessera_io::Frame) -> Self {
+    pub(super) fn read<const D: usize, L: PairLaw>(sim: &Sim<D, L>, frame: &tessera_io::Frame) -> Self {
         let ties = sim.drag_ties();
         let cells =
             ties.iter().map(|(id, _)| frame.id.binary_search(&id.0).map_or(-1, |row| frame.cell[row])).collect();
@@ -190,7 +190,11 @@ impl Measurement {
     }
 }
 
-pub(super) fn measure<const D: usize>(sim: &mut Sim<D, PaperLaw>, walls: &[WallInfo<D>], phase: &str) -> Measurement {
+pub(super) fn measure<const D: usize, L: PairLaw>(
+    sim: &mut Sim<D, L>,
+    walls: &[WallInfo<D>],
+    phase: &str,
+) -> Measurement {
     let frame = observe::frame(sim);
     let masses: Vec<Real> = sim.kinds().iter().map(|(_, k)| if k.fixed { Real::INFINITY } else { k.mass }).collect();
     let clock = sim.clock();
@@ -290,8 +294,8 @@ pub(super) fn measure<const D: usize>(sim: &mut Sim<D, PaperLaw>, walls: &[WallI
 /// A 2D section's force on wall `index` scaled to the axisymmetric 3D cell:
 /// eq 13 literally and the geometric count (`tessera_cells::plate_force_eq13`).
 /// The axis of symmetry passes through the centroid of the mobile particles.
-fn section_plate_forces<const D: usize>(
-    sim: &mut Sim<D, PaperLaw>,
+fn section_plate_forces<const D: usize, L: PairLaw>(
+    sim: &mut Sim<D, L>,
     frame: &tessera_io::Frame,
     masses: &[Real],
     index: usize,
@@ -317,7 +321,7 @@ fn section_plate_forces<const D: usize>(
 }
 
 /// The header of `cells.csv`: counts by kind, then the measurements.
-pub(super) fn cells_header<const D: usize>(sim: &Sim<D, PaperLaw>) -> Vec<String> {
+pub(super) fn cells_header<const D: usize, L: PairLaw>(sim: &Sim<D, L>) -> Vec<String> {
     let mut h: Vec<String> = ["time_s", "step", "cell"].map(String::from).to_vec();
     h.extend(sim.kinds().iter().map(|(_, k)| format!("n_{}", k.name)));
     h.extend(["centroid_x_m", "centroid_y_m", "centroid_z_m"].map(String::from));
@@ -326,7 +330,7 @@ pub(super) fn cells_header<const D: usize>(sim: &Sim<D, PaperLaw>) -> Vec<String
     h
 }
 
-pub(super) fn record_cells<const D: usize>(sim: &Sim<D, PaperLaw>, frame: &tessera_io::Frame, out: &mut Outputs) {
+pub(super) fn record_cells<const D: usize, L: PairLaw>(sim: &Sim<D, L>, frame: &tessera_io::Frame, out: &mut Outputs) {
     let clock = sim.clock();
     let kinds = sim.kinds().len();
     for c in observe::cells(sim, frame) {

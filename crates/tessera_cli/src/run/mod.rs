@@ -24,8 +24,8 @@ use std::{
 use serde_json::{Value, json};
 use tessera_core::Real;
 use tessera_io::write_atomic;
-use tessera_mechanics::PaperLaw;
-use tessera_scene::{Interval, Plan, Scene};
+use tessera_mechanics::PairLaw;
+use tessera_scene::{Interval, Plan, Scene, SceneLaw};
 use tessera_sim::{Sim, SimError};
 
 use checkpoint::{CHECKPOINT_FILE, Checkpoint, scene_digest};
@@ -73,7 +73,11 @@ pub struct RunReport {
 const RESOLVED_SCENE_FILE: &str = "scene.resolved.json";
 
 /// Runs a scene as `tessera run` does.
-pub fn run(command: &Tessera, options: &RunOptions, interrupt: &AtomicBool) -> Result<RunReport, CliError> {
+pub fn run<L: SceneLaw>(
+    command: &Tessera<L>,
+    options: &RunOptions,
+    interrupt: &AtomicBool,
+) -> Result<RunReport, CliError> {
     if let Some(dir) = options.resume.as_ref().filter(|d| !d.is_dir()) {
         return Err(CliError::BadInput(format!("--resume {}: not a run directory", dir.display())));
     }
@@ -83,8 +87,8 @@ pub fn run(command: &Tessera, options: &RunOptions, interrupt: &AtomicBool) -> R
         (None, None) => return Err(CliError::BadInput("a scene file is needed (or --resume DIR)".into())),
     };
     match scene.dimension {
-        2 => run_in::<2>(command, options, &scene, interrupt),
-        3 => run_in::<3>(command, options, &scene, interrupt),
+        2 => run_in::<2, L>(command, options, &scene, interrupt),
+        3 => run_in::<3, L>(command, options, &scene, interrupt),
         d => Err(CliError::BadInput(format!("dimension: must be 2 or 3, got {d}"))),
     }
 }
@@ -92,15 +96,15 @@ pub fn run(command: &Tessera, options: &RunOptions, interrupt: &AtomicBool) -> R
 /// Builds the scene, reads and checks a checkpoint to resume from (all
 /// before the run directory is touched, so a refused resume writes nothing),
 /// then takes the run directory and drives the run.
-fn run_in<const D: usize>(
-    command: &Tessera,
+fn run_in<const D: usize, L: SceneLaw>(
+    command: &Tessera<L>,
     options: &RunOptions,
     scene: &Scene,
     interrupt: &AtomicBool,
 ) -> Result<RunReport, CliError> {
     let started = Instant::now();
     let scene_value = serde_json::to_value(scene).map_err(|e| CliError::Other(e.to_string()))?;
-    let mut prepared = tessera_scene::prepare_with::<D>(scene, command.extensions())?;
+    let mut prepared = tessera_scene::prepare_with::<D, L>(scene, command.extensions())?;
     crate::memory::scene_fits(prepared.plan.particle_count, scene.numerics.resolution)?;
     // the stage clock costs nine clock reads per step (a fraction of a
     // microsecond against steps of milliseconds): every run reports where its
@@ -151,8 +155,8 @@ struct Driven<'a, const D: usize> {
 }
 
 /// Runs a built simulation through the scene's phases, writing its outputs.
-fn drive<const D: usize>(
-    sim: &mut Sim<D, PaperLaw>,
+fn drive<const D: usize, L: PairLaw>(
+    sim: &mut Sim<D, L>,
     run: &Driven<'_, D>,
     checkpoint: Option<Checkpoint<D>>,
     mut out: Outputs,
@@ -505,8 +509,8 @@ impl Failure {
 }
 
 /// Flushes the outputs, then saves where the run stands beside them.
-fn write_checkpoint<const D: usize>(
-    sim: &Sim<D, PaperLaw>,
+fn write_checkpoint<const D: usize, L: PairLaw>(
+    sim: &Sim<D, L>,
     scene: &Value,
     (phase, phase_start_step, phase_start_time): (usize, u64, Real),
     phases_done: &[Value],

@@ -8,7 +8,7 @@ use std::{
 
 use tessera_core::Real;
 use tessera_io::{Series, Table, render_png, svg_plot, write_atomic};
-use tessera_mechanics::PaperLaw;
+use tessera_mechanics::PairLaw;
 use tessera_scene::Plan;
 use tessera_sim::Sim;
 
@@ -109,7 +109,7 @@ impl Outputs {
     }
 }
 
-pub(super) fn write_frame<const D: usize>(sim: &mut Sim<D, PaperLaw>, out: &mut Outputs) -> Result<(), CliError> {
+pub(super) fn write_frame<const D: usize, L: PairLaw>(sim: &mut Sim<D, L>, out: &mut Outputs) -> Result<(), CliError> {
     let frame = observe::frame(sim);
     let finite3 = |v: &[[f64; 3]]| v.iter().all(|x| x.iter().all(|c| c.is_finite()));
     let finite = finite3(&frame.position)
@@ -130,8 +130,8 @@ pub(super) fn write_frame<const D: usize>(sim: &mut Sim<D, PaperLaw>, out: &mut 
     out.flush()
 }
 
-pub(super) fn write_picture<const D: usize>(
-    sim: &mut Sim<D, PaperLaw>,
+pub(super) fn write_picture<const D: usize, L: PairLaw>(
+    sim: &mut Sim<D, L>,
     plan: &Plan<D>,
     path: &Path,
 ) -> Result<(), CliError> {

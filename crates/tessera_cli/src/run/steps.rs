@@ -2,7 +2,7 @@
 //! `tessera check`'s estimate and the progress bar.
 
 use tessera_core::{Real, Vector};
-use tessera_mechanics::PaperLaw;
+use tessera_mechanics::PairLaw;
 use tessera_scene::{Plan, Scene};
 use tessera_sim::Sim;
 
@@ -11,7 +11,10 @@ use crate::error::CliError;
 /// Each phase's time step: the step chosen at set-up, or the one chosen
 /// for the phase's mass scale (`protocol[i].mass_scale`) and safety factor
 /// (`protocol[i].safety`; the step is that factor times the critical step).
-pub fn phase_time_steps<const D: usize>(sim: &mut Sim<D, PaperLaw>, plan: &Plan<D>) -> Result<Vec<Real>, CliError> {
+pub fn phase_time_steps<const D: usize, L: PairLaw>(
+    sim: &mut Sim<D, L>,
+    plan: &Plan<D>,
+) -> Result<Vec<Real>, CliError> {
     let (here, safety_here) = (sim.mass_scale(), sim.time_step_safety());
     plan.phases
         .iter()
@@ -76,7 +79,10 @@ fn steps_for(x: Real) -> u64 {
 }
 
 /// The walls as the scene starts them (for the expected step count).
-pub(super) fn scene_walls<const D: usize>(sim: &Sim<D, PaperLaw>, scene: &Scene) -> Vec<tessera_mechanics::Wall<D>> {
+pub(super) fn scene_walls<const D: usize, L: PairLaw>(
+    sim: &Sim<D, L>,
+    scene: &Scene,
+) -> Vec<tessera_mechanics::Wall<D>> {
     let mut walls = sim.walls().to_vec();
     for (w, entry) in walls.iter_mut().zip(&scene.walls) {
         w.velocity = entry.velocity.as_deref().map_or(Vector::zeros(), |v| Vector::<D>::from_fn(|i, _| v[i]));

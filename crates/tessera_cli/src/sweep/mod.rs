@@ -57,7 +57,11 @@ pub struct SweepReport {
 /// Runs `tessera sweep`. A sweep whose runs did not all finish returns an
 /// error after writing what there is: exit code 3 when some went unstable, 1
 /// when some failed, were interrupted or have not run.
-pub fn sweep(command: &Tessera, options: &SweepOptions, interrupt: &AtomicBool) -> Result<SweepReport, CliError> {
+pub fn sweep<L: tessera_scene::SceneLaw>(
+    command: &Tessera<L>,
+    options: &SweepOptions,
+    interrupt: &AtomicBool,
+) -> Result<SweepReport, CliError> {
     let spec_file = || {
         options
             .sweep
@@ -109,8 +113,8 @@ pub fn sweep(command: &Tessera, options: &SweepOptions, interrupt: &AtomicBool) 
 }
 
 /// Runs every planned run, `jobs` at a time, each from its resolved scene.
-fn run_all(
-    command: &Tessera,
+fn run_all<L: tessera_scene::SceneLaw>(
+    command: &Tessera<L>,
     plan: &plan::Plan,
     dir: &Path,
     options: &SweepOptions,

@@ -80,7 +80,12 @@ impl Plan {
 /// Writes the plan of `spec` (read from `sweep_file`) into `dir`, which must be
 /// new or empty: every run's scene is resolved and checked first, so nothing
 /// is written for a sweep with a bad run.
-pub fn write(command: &Tessera, sweep_file: &Path, spec: &SweepSpec, dir: &Path) -> Result<Plan, CliError> {
+pub fn write<L: tessera_scene::SceneLaw>(
+    command: &Tessera<L>,
+    sweep_file: &Path,
+    spec: &SweepSpec,
+    dir: &Path,
+) -> Result<Plan, CliError> {
     let scene_file = spec::scene_path(sweep_file, spec);
     let base = crate::scene_io::load(&scene_file, &spec.sets, None)?;
     let runs = spec::expand(spec, base.seed);

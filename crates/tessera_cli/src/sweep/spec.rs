@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::{error::CliError, scene_io};
-use tessera_scene::Extensions;
+use tessera_scene::{Extensions, SceneLaw};
 
 /// Most runs one sweep may expand to.
 pub const MAX_RUNS: usize = 100_000;
@@ -288,12 +288,16 @@ pub fn expand(spec: &SweepSpec, scene_seed: u64) -> Vec<PlannedRun> {
 
 /// The resolved scene of one run (JSON text), checked as `tessera check` would
 /// before any particle is made; an error names the run and the field.
-pub fn resolved_scene(extensions: &Extensions, scene: &Path, run: &PlannedRun) -> Result<String, CliError> {
+pub fn resolved_scene<L: SceneLaw>(
+    extensions: &Extensions<L>,
+    scene: &Path,
+    run: &PlannedRun,
+) -> Result<String, CliError> {
     let named = |e: CliError| CliError::BadInput(format!("{} ({}): {e}", run.id, run.sets.join(" ")));
     let resolved = scene_io::load(scene, &run.sets, Some(run.seed)).map_err(named)?;
     let count = match resolved.dimension {
-        2 => tessera_scene::prepare_with::<2>(&resolved, extensions).map(|p| p.plan.particle_count),
-        3 => tessera_scene::prepare_with::<3>(&resolved, extensions).map(|p| p.plan.particle_count),
+        2 => tessera_scene::prepare_with::<2, L>(&resolved, extensions).map(|p| p.plan.particle_count),
+        3 => tessera_scene::prepare_with::<3, L>(&resolved, extensions).map(|p| p.plan.particle_count),
         d => return Err(named(CliError::BadInput(format!("dimension: must be 2 or 3, got {d}")))),
     };
     let count = count.map_err(|e| named(e.into()))?;

@@ -4,23 +4,23 @@
 //! comes from, so that an engine error about it names that field.
 
 use tessera_core::KindRegistry;
-use tessera_mechanics::{InteractionSpec, PairSpec, PaperOverride, RelationSelector};
+use tessera_mechanics::{InteractionSpec, PairSpec, RelationSelector};
 
-use super::law::{range, units};
+use super::law::SceneLaw;
 use crate::validate::{err, kind_id};
-use crate::{InteractionBase, RelationName, Scene, SceneError};
+use crate::{InteractionBase, RelationName, Scene, SceneError, rule_params};
 
 /// The pairs of a scene's matrix, in the order the engine applies them, and
 /// the scene field each comes from.
-pub(super) struct Matrix {
+pub(super) struct Matrix<O> {
     /// The pairs.
-    pub spec: InteractionSpec<PaperOverride>,
+    pub spec: InteractionSpec<O>,
     /// Per pair, the field it comes from (`interactions.base`,
     /// `interactions.pairs[i]` or `kinds.set.<kind>.like`).
     pub origins: Vec<String>,
 }
 
-impl Matrix {
+impl<O> Matrix<O> {
     /// The kinds that no pair names: they interact with nothing.
     pub fn unpaired(&self, kinds: &KindRegistry) -> Vec<String> {
         let named = |name: &str| self.spec.pairs.iter().any(|p| p.a == name || p.b == name);
@@ -29,19 +29,19 @@ impl Matrix {
 }
 
 /// The interaction matrix of a scene.
-pub(super) fn interactions(
+pub(super) fn interactions<L: SceneLaw>(
     scene: &Scene,
     kinds: &KindRegistry,
-    added: &[PairSpec<PaperOverride>],
-) -> Result<Matrix, SceneError> {
+    added: &[PairSpec<L::Override>],
+) -> Result<Matrix<L::Override>, SceneError> {
     let section = &scene.interactions;
     let mut base = match section.base {
-        InteractionBase::Table1 => InteractionSpec::paper().pairs.into_iter().chain(added.iter().cloned()).collect(),
+        InteractionBase::Table1 => L::table1().into_iter().chain(added.iter().cloned()).collect(),
         InteractionBase::None => Vec::new(),
     };
     let mut own = Vec::new();
     for (i, p) in section.pairs.iter().enumerate() {
-        own.push(scene_pair(&format!("interactions.pairs[{i}]"), p, kinds)?);
+        own.push(scene_pair::<L>(&format!("interactions.pairs[{i}]"), p, kinds)?);
     }
     let copied = like_kinds(scene);
     let names_copied = |[a, b]: &[String; 2]| copied.iter().any(|(k, _)| k == a || k == b);
@@ -53,7 +53,7 @@ pub(super) fn interactions(
             remove(&mut base, |p| p, pair, &path, "is not a pair of the base matrix")?;
         }
     }
-    let mut copies: Vec<(PairSpec<PaperOverride>, String)> = Vec::new();
+    let mut copies: Vec<(PairSpec<L::Override>, String)> = Vec::new();
     for (kind, parent) in &copied {
         let made: Vec<_> = base
             .iter()
@@ -92,7 +92,7 @@ fn like_kinds(scene: &Scene) -> Vec<(String, String)> {
 
 /// The copies of `pair` for `kind`, made like `parent`: `parent`-X gives
 /// `kind`-X, and `parent`-`parent` gives `kind`-`parent` and `kind`-`kind`.
-fn copies_for(pair: &PairSpec<PaperOverride>, parent: &str, kind: &str) -> Vec<PairSpec<PaperOverride>> {
+fn copies_for<O: Clone>(pair: &PairSpec<O>, parent: &str, kind: &str) -> Vec<PairSpec<O>> {
     let with = |a: &str, b: &str| PairSpec { a: a.into(), b: b.into(), ..pair.clone() };
     match (pair.a == parent, pair.b == parent) {
         (true, true) => vec![with(kind, parent), with(kind, kind)],
@@ -102,14 +102,14 @@ fn copies_for(pair: &PairSpec<PaperOverride>, parent: &str, kind: &str) -> Vec<P
     }
 }
 
-fn same_kinds(p: &PairSpec<PaperOverride>, [a, b]: &[String; 2]) -> bool {
+fn same_kinds<O>(p: &PairSpec<O>, [a, b]: &[String; 2]) -> bool {
     (p.a == *a && p.b == *b) || (p.a == *b && p.b == *a)
 }
 
 /// Removes every item whose pair has the two kinds; an error when there is none.
-fn remove<T>(
+fn remove<T, O>(
     items: &mut Vec<T>,
-    pair_of: impl Fn(&T) -> &PairSpec<PaperOverride>,
+    pair_of: impl Fn(&T) -> &PairSpec<O>,
     pair: &[String; 2],
     path: &str,
     rule: &str,
@@ -122,15 +122,17 @@ fn remove<T>(
     Ok(())
 }
 
-/// One pair of `interactions.pairs`, checked.
-fn scene_pair(path: &str, p: &crate::PairEntry, kinds: &KindRegistry) -> Result<PairSpec<PaperOverride>, SceneError> {
+/// One pair of `interactions.pairs`, its overrides read and checked by the law.
+fn scene_pair<L: SceneLaw>(
+    path: &str,
+    p: &crate::PairEntry,
+    kinds: &KindRegistry,
+) -> Result<PairSpec<L::Override>, SceneError> {
     for (w, name) in p.kinds.iter().enumerate() {
         kind_id(kinds, &format!("{path}.kinds[{w}]"), name)?;
     }
-    let check = |field: &str, v: Option<f64>| match v {
-        Some(v) if !(v.is_finite() && v >= 0.0) => Err(err(format!("{path}.{field}"), v, "must be finite and >= 0")),
-        _ => Ok(v),
-    };
+    let overrides: L::Override = rule_params(&serde_json::Value::Object(p.overrides.clone()), path)?;
+    L::check_override(&overrides, path)?;
     Ok(PairSpec {
         a: p.kinds[0].clone(),
         b: p.kinds[1].clone(),
@@ -139,14 +141,7 @@ fn scene_pair(path: &str, p: &crate::PairEntry, kinds: &KindRegistry) -> Result<
             RelationName::SameCell => RelationSelector::SameCell,
             RelationName::OtherCell => RelationSelector::OtherCell,
         },
-        overrides: PaperOverride {
-            attraction_force: check("attraction_force", p.attraction_force)?,
-            influence_radius: check("influence_radius", p.influence_radius)?,
-            attraction_stiffness: check("attraction_stiffness", p.attraction_stiffness)?,
-            repulsion_stiffness: check("repulsion_stiffness", p.repulsion_stiffness)?,
-            attraction_units: p.attraction_units.map(units),
-            attraction_range: p.attraction_range.map(range),
-        },
+        overrides,
     })
 }
 
@@ -186,7 +181,7 @@ mod tests {
         assert_eq!(child, parent);
         // a copy of every pair naming M: M-M gives M2-M and M2-M2, M-X gives M2-X
         let scene = pressed("M2", &[r#"kinds.set.M2={"like": "M"}"#]);
-        let matrix = super::interactions(&scene, &kinds(&scene).unwrap(), &[]).unwrap();
+        let matrix = super::interactions::<PaperLaw>(&scene, &kinds(&scene).unwrap(), &[]).unwrap();
         let mut copied: Vec<String> = matrix
             .spec
             .pairs
@@ -221,11 +216,11 @@ mod tests {
     fn a_kind_may_opt_out_of_its_parents_pairs_or_remove_one() {
         let alone = pressed("M2", &[r#"kinds.set.M2={"like": "M", "copy_pairs": false}"#]);
         assert_eq!(forces(&alone), [0.0, 0.0]);
-        let matrix = super::interactions(&alone, &kinds(&alone).unwrap(), &[]).unwrap();
+        let matrix = super::interactions::<PaperLaw>(&alone, &kinds(&alone).unwrap(), &[]).unwrap();
         assert_eq!(matrix.unpaired(&kinds(&alone).unwrap()), ["M2"]);
         let removed = pressed("M2", &[r#"kinds.set.M2={"like": "M"}"#, r#"interactions.remove=[["C", "M2"]]"#]);
         assert_eq!(forces(&removed), [0.0, 0.0]);
-        let e = super::interactions(
+        let e = super::interactions::<PaperLaw>(
             &pressed("M2", &[r#"kinds.set.M2={"like": "M"}"#, r#"interactions.remove=[["N", "M2"]]"#]),
             &kinds(&alone).unwrap(),
             &[],

@@ -62,11 +62,14 @@ fn unused_colour(kinds: &KindRegistry) -> [u8; 3] {
 
 /// The kinds of a scene: base, then materials, then `set`.
 pub fn kinds(scene: &Scene) -> Result<KindRegistry, SceneError> {
-    scene_kinds(scene, &Extensions::default())
+    scene_kinds(scene, &Extensions::<tessera_mechanics::PaperLaw>::default())
 }
 
 /// [`kinds`], with the kinds a program adds to the `paper` base.
-pub(super) fn scene_kinds(scene: &Scene, extensions: &Extensions) -> Result<KindRegistry, SceneError> {
+pub(super) fn scene_kinds<L: tessera_mechanics::PairLaw>(
+    scene: &Scene,
+    extensions: &Extensions<L>,
+) -> Result<KindRegistry, SceneError> {
     let section = &scene.kinds;
     let mut kinds = match section.base {
         KindBase::Paper => extensions.kinds()?,

@@ -9,34 +9,34 @@ mod protocol;
 
 use tessera_core::{KindRegistry, Vector};
 use tessera_integrate::{Guard, Integrator};
-use tessera_mechanics::{PaperLaw, Wall};
+use tessera_mechanics::{PairLaw, PaperLaw, Wall};
 use tessera_sim::{BuildError, RuleWhen, SimBuilder, TimeStep, TimeStepPolicy};
 
 pub use kinds::kinds;
+pub use law::{LawReadingName, LawSection, SceneLaw};
 pub use protocol::{CompressionStop, Interval, PhaseStop, PreparedPhase};
 
 use crate::geometry::{MAX_PARTICLES, particles};
 use crate::validate::{err, kind_id, list, positive, vector};
-use crate::{ColourBy, Extensions, IntegratorName, RuleSite, Scene, SceneError};
+use crate::{ColourBy, Extensions, IntegratorName, RuleSite, Scene, SceneError, rule_params};
 use interactions::interactions;
-use law::{law, wall_drag_default};
 use protocol::{outputs_intervals, phases};
 
 /// A scene ready to build in dimension `D`: the simulation builder (to which a
 /// program may still add plugins) and the run plan.
-pub struct Prepared<const D: usize> {
+pub struct Prepared<const D: usize, L: PairLaw = PaperLaw> {
     /// The simulation builder, with kinds, interactions, particles and walls.
-    pub builder: SimBuilder<D>,
+    pub builder: SimBuilder<D, L>,
     /// Phases and outputs.
     pub plan: Plan<D>,
     /// Per pair of the matrix, the scene field it comes from (to name engine errors).
     pair_origins: Vec<String>,
 }
 
-impl<const D: usize> Prepared<D> {
+impl<const D: usize, L: PairLaw> Prepared<D, L> {
     /// Builds the simulation; engine-side checks (the time step against the
     /// critical step, the mixing of every pair) report the scene field at fault.
-    pub fn build(self) -> Result<(tessera_sim::Sim<D, PaperLaw>, Plan<D>), SceneError> {
+    pub fn build(self) -> Result<(tessera_sim::Sim<D, L>, Plan<D>), SceneError> {
         let sim = self.builder.build().map_err(|e| engine_error(e, &self.pair_origins))?;
         Ok((sim, self.plan))
     }
@@ -115,12 +115,15 @@ pub fn prepare<const D: usize>(scene: &Scene) -> Result<Prepared<D>, SceneError>
 }
 
 /// [`prepare`], with the rules the scene may name.
-pub fn prepare_with<const D: usize>(scene: &Scene, extensions: &Extensions) -> Result<Prepared<D>, SceneError> {
+pub fn prepare_with<const D: usize, L: SceneLaw>(
+    scene: &Scene,
+    extensions: &Extensions<L>,
+) -> Result<Prepared<D, L>, SceneError> {
     if usize::from(scene.dimension) != D {
         return Err(err("dimension", scene.dimension, format!("this builder makes {D}D scenes")));
     }
     let kinds = kinds::scene_kinds(scene, extensions)?;
-    let matrix = interactions(scene, &kinds, extensions.pairs())?;
+    let matrix = interactions::<L>(scene, &kinds, extensions.pairs())?;
     let unpaired_kinds = matrix.unpaired(&kinds);
     let numerics = &scene.numerics;
     let integrator = match numerics.integrator {
@@ -149,8 +152,8 @@ pub fn prepare_with<const D: usize>(scene: &Scene, extensions: &Extensions) -> R
     if numerics.max_particles == 0 || numerics.max_particles > MAX_PARTICLES {
         return Err(err("numerics.max_particles", numerics.max_particles, format!("must lie in [1, {MAX_PARTICLES}]")));
     }
-    let law = law(&scene.law);
-    let mut builder = SimBuilder::<D>::with_law(law, matrix.spec)
+    let section: L::Section = rule_params(&scene.law, "law")?;
+    let mut builder = SimBuilder::<D, L>::with_law(L::from_section(&section), matrix.spec)
         .kinds(kinds.clone())
         .integrator(integrator)
         .time_step(TimeStepPolicy {
@@ -260,7 +263,7 @@ pub fn prepare_with<const D: usize>(scene: &Scene, extensions: &Extensions) -> R
             normal: normal.normalize(),
             origin: point,
             velocity,
-            drag: w.drag.unwrap_or_else(|| wall_drag_default(&scene.law, &w.kind)),
+            drag: w.drag.unwrap_or_else(|| L::wall_drag_default(&section, &w.kind)),
         });
         wall_names.push(w.name.clone());
     }
