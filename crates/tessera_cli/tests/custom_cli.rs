@@ -24,7 +24,11 @@ fn build() -> PathBuf {
         .current_dir(&crate_dir)
         .status()
         .unwrap();
-    assert!(status.success(), "cargo build of examples/custom_cli failed");
+    assert!(
+        status.success(),
+        "cargo build of examples/custom_cli failed (after a dependency change in the workspace, bring its \
+         lock file up to date: cargo tree --manifest-path examples/custom_cli/Cargo.toml)"
+    );
     target.join("release/collagen_tessera")
 }
 
