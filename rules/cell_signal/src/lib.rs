@@ -164,15 +164,14 @@ impl Rule for CellSignal {
         params: &Params,
         site: &RuleSite<'_>,
     ) -> Result<(), SceneError> {
-        let (path, when, kinds) = (site.path, site.when.clone(), site.kinds);
-        let rule = CellSignal::new(params, path, kinds)?;
-        tessera::scene::acts_on(&when, rule.from, &format!("{path}.from"), &params.from)?;
-        builder.sense_cells(&when);
+        let rule = CellSignal::new(params, site.path, site.kinds)?;
+        tessera::scene::acts_on(&site.when, rule.from, &site.field("from"), &params.from)?;
+        builder.sense_cells(&site.when);
         builder.expect_particles(rule.to, None);
         builder.insert_resource(rule);
         builder.insert_resource(CellSignals::default());
         builder.checkpoint_resource::<CellSignals>("cell_signal.levels");
-        builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), when, relay::<D>);
+        builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), site.when.clone(), relay::<D>);
         Ok(())
     }
 }

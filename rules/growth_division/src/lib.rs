@@ -252,18 +252,17 @@ impl Rule for GrowthDivision {
         params: &Params,
         site: &RuleSite<'_>,
     ) -> Result<(), SceneError> {
-        let (path, when, kinds) = (site.path, site.when.clone(), site.kinds);
-        let mut rule = GrowthDivision::new(params, path, kinds, when.every)?;
-        rule.growing.retain(|k, _| when.acts_on(*k));
-        if rule.growing.is_empty() && !when.kinds.is_empty() {
+        let mut rule = GrowthDivision::new(params, site.path, site.kinds, site.when.every)?;
+        rule.growing.retain(|k, _| site.when.acts_on(*k));
+        if rule.growing.is_empty() && !site.when.kinds.is_empty() {
             return Err(SceneError::new(
-                format!("{path}.kinds"),
+                site.field("kinds"),
                 format!("{:?}", params.kinds),
                 "has none of the rule's kinds: the rule would never act",
             ));
         }
         if rule.max_membrane_strain.is_some() {
-            builder.sense_cells(&when);
+            builder.sense_cells(&site.when);
         }
         // particles grow to the division radius before they divide
         for (&kind, &base) in &rule.growing {
@@ -273,7 +272,7 @@ impl Rule for GrowthDivision {
         builder.insert_resource(StoppedCells::default());
         builder.checkpoint_resource::<StoppedCells>("growth_division.stopped");
         let record = serde_json::to_value(params).unwrap_or_default();
-        builder.add_rule(NAME, record, when, grow_and_divide::<D>);
+        builder.add_rule(NAME, record, site.when.clone(), grow_and_divide::<D>);
         Ok(())
     }
 }

@@ -217,13 +217,12 @@ impl Rule for MembraneInsertion {
         params: &Params,
         site: &RuleSite<'_>,
     ) -> Result<(), SceneError> {
-        let (path, when, kinds) = (site.path, site.when.clone(), site.kinds);
-        let rule = MembraneInsertion::new(params, path, kinds, when.every)?;
-        tessera::scene::acts_on(&when, rule.kind, &format!("{path}.kind"), &params.kind)?;
+        let rule = MembraneInsertion::new(params, site.path, site.kinds, site.when.every)?;
+        tessera::scene::acts_on(&site.when, rule.kind, &site.field("kind"), &params.kind)?;
         builder.insert_resource(rule);
         builder.insert_resource(MembraneRings::default());
         builder.checkpoint_resource::<MembraneRings>("membrane_insertion.rings");
-        builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), when, insert::<D>);
+        builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), site.when.clone(), insert::<D>);
         Ok(())
     }
 }

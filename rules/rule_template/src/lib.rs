@@ -120,14 +120,13 @@ impl Rule for ContactSwitch {
         params: &Params,
         site: &RuleSite<'_>,
     ) -> Result<(), SceneError> {
-        let (path, when, kinds) = (site.path, site.when.clone(), site.kinds);
-        let rule = ContactSwitch::new(params, path, kinds)?;
+        let rule = ContactSwitch::new(params, site.path, site.kinds)?;
         // a scene may narrow a rule to some kinds (`rules[i].kinds`): check yours
-        tessera::scene::acts_on(&when, rule.from, &format!("{path}.from"), &params.from)?;
+        tessera::scene::acts_on(&site.when, rule.from, &site.field("from"), &params.from)?;
         // particles may become `to`: the time step must allow for it
         builder.expect_particles(rule.to, None);
         builder.insert_resource(rule);
-        builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), when, switch::<D>);
+        builder.add_rule(NAME, serde_json::to_value(params).unwrap_or_default(), site.when.clone(), switch::<D>);
         Ok(())
     }
 }
