@@ -12,6 +12,7 @@ use std::{
         Arc,
         atomic::{AtomicBool, Ordering},
     },
+    time::Duration,
 };
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
@@ -19,7 +20,7 @@ use tessera_core::KindParams;
 use tessera_mechanics::{PairSpec, PaperLaw};
 use tessera_scene::{ColourBy, Extensions, Rule, SceneLaw};
 
-use crate::{BenchOptions, CliError, RunOptions, RunReport, SweepMode, SweepOptions, SweepReport};
+use crate::{BenchOptions, CliError, Progress, RunOptions, RunReport, SweepMode, SweepOptions, SweepReport};
 
 /// The `tessera` command: every verb (`run`, `check`, `sweep`, `render`,
 /// `bench`, `schema`) over the scenes it reads, with the rules, kinds and
@@ -133,16 +134,6 @@ impl<L: SceneLaw> Tessera<L> {
     /// its errors and returns its exit code (0 done, 2 bad input, 3 unstable,
     /// 1 anything else, an interrupted run included).
     pub fn main(&self) -> ExitCode {
-        tracing_subscriber::fmt()
-            .with_env_filter(
-                tracing_subscriber::EnvFilter::try_from_default_env()
-                    .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
-            )
-            .with_writer(std::io::stderr)
-            .init();
-        if let Some(note) = tessera_mechanics::law::unused_lanes_note() {
-            tracing::warn!("{note}");
-        }
         self.main_with(std::env::args_os())
     }
 
@@ -160,10 +151,26 @@ impl<L: SceneLaw> Tessera<L> {
                 return ExitCode::from(code);
             }
         };
-        match execute(self, cli) {
-            Ok(()) => ExitCode::SUCCESS,
+        let progress = match cli.log.progress() {
+            Ok(progress) => progress,
             Err(e) => {
                 eprintln!("error: {e}");
+                return ExitCode::from(e.exit_code() as u8);
+            }
+        };
+        cli.log.init();
+        if let Some(note) = tessera_mechanics::law::unused_lanes_note() {
+            tracing::warn!("{note}");
+        }
+        let json = cli.log.log_format == LogFormat::Json;
+        match execute(self, cli.command, &progress) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                if json {
+                    tracing::error!(exit_code = e.exit_code(), "{e}");
+                } else {
+                    eprintln!("error: {e}");
+                }
                 ExitCode::from(e.exit_code() as u8)
             }
         }
@@ -175,6 +182,73 @@ impl<L: SceneLaw> Tessera<L> {
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    #[command(flatten)]
+    log: LogOptions,
+}
+
+/// What goes to standard error, and in what form.
+#[derive(clap::Args)]
+struct LogOptions {
+    /// Print no progress and no closing line; warnings and errors still go
+    /// to standard error.
+    #[arg(long, global = true)]
+    quiet: bool,
+    /// The form of standard error: plain `text` lines, or `json` lines (one
+    /// object per event, progress included). `RUST_LOG` sets which events
+    /// besides progress are written (default `warn`; `info` or `debug` for more).
+    #[arg(long, global = true, value_enum, default_value_t = LogFormat::Text)]
+    log_format: LogFormat,
+    /// Seconds between two progress lines where standard error is not a
+    /// terminal (a batch log); on a terminal a bar is drawn instead.
+    #[arg(long, global = true, value_name = "SECONDS", default_value_t = 30.0)]
+    progress_every: f64,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+enum LogFormat {
+    Text,
+    Json,
+}
+
+impl LogOptions {
+    /// How runs report their progress, from the flags and whether standard
+    /// error is a terminal.
+    fn progress(&self) -> Result<Progress, CliError> {
+        if !(self.progress_every.is_finite() && self.progress_every > 0.0) {
+            return Err(CliError::BadInput(format!(
+                "--progress-every: must be a positive number of seconds, got {}",
+                self.progress_every
+            )));
+        }
+        let every = Duration::from_secs_f64(self.progress_every);
+        Ok(match (self.quiet, self.log_format) {
+            (true, _) => Progress::Quiet,
+            (false, LogFormat::Json) => Progress::Lines { every, json: true },
+            (false, LogFormat::Text) => match Progress::for_stderr() {
+                Progress::Lines { json, .. } => Progress::Lines { every, json },
+                bar => bar,
+            },
+        })
+    }
+
+    /// Installs the log: `RUST_LOG`'s events (default `warn`) and, unless
+    /// quiet, progress; colour codes only on a terminal. A log already
+    /// installed (a host program's) is kept.
+    fn init(&self) {
+        let mut filter = tracing_subscriber::EnvFilter::try_from_default_env()
+            .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+        if !self.quiet
+            && let Ok(directive) = "tessera::progress=info".parse()
+        {
+            filter = filter.add_directive(directive);
+        }
+        let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+        let builder = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr);
+        let _ = match self.log_format {
+            LogFormat::Json => builder.json().try_init(),
+            LogFormat::Text => builder.with_ansi(terminal).try_init(),
+        };
+    }
 }
 
 #[derive(Subcommand)]
@@ -289,17 +363,30 @@ impl From<Colour> for ColourBy {
     }
 }
 
-fn execute<L: SceneLaw>(command: &Tessera<L>, cli: Cli) -> Result<(), CliError> {
-    match cli.command {
+fn execute<L: SceneLaw>(command: &Tessera<L>, verb: Command, progress: &Progress) -> Result<(), CliError> {
+    match verb {
         Command::Run { scene, out, threads, seed, sets, resume } => {
             let interrupt = interrupt_flag();
-            let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
             let Some(out) = out.or_else(|| resume.clone()) else {
                 return Err(CliError::BadInput("--out: the run directory is needed".into()));
             };
-            let options = RunOptions { scene, out: out.clone(), threads, seed, sets, resume, progress };
+            let options = RunOptions {
+                scene,
+                out: out.clone(),
+                threads,
+                seed,
+                sets,
+                resume,
+                progress: progress.clone(),
+                label: None,
+            };
             let report = command.run(&options, &interrupt)?;
-            eprintln!("done: {} steps, {:.4e} s simulated; results in {}", report.steps, report.time, out.display());
+            progress.say(&format!(
+                "done: {} steps, {:.4e} s simulated; results in {}",
+                report.steps,
+                report.time,
+                out.display()
+            ));
             Ok(())
         }
         Command::Sweep { sweep, out, plan, collect, jobs, threads } => {
@@ -310,14 +397,15 @@ fn execute<L: SceneLaw>(command: &Tessera<L>, cli: Cli) -> Result<(), CliError> 
                 _ => return Err(CliError::BadInput("one of --out, --plan or --collect is needed".into())),
             };
             let interrupt = interrupt_flag();
-            let report = command.sweep(&SweepOptions { sweep, mode, jobs, threads }, &interrupt)?;
+            let options = SweepOptions { sweep, mode, jobs, threads, progress: progress.clone() };
+            let report = command.sweep(&options, &interrupt)?;
             if report.done > 0 || report.runs == 0 {
-                eprintln!(
+                progress.say(&format!(
                     "{} of {} runs done; sweep.csv and contact_sheet.png in {}",
                     report.done,
                     report.runs,
                     report.dir.display()
-                );
+                ));
             }
             Ok(())
         }

@@ -27,7 +27,7 @@ pub use bench::{BenchOptions, BenchReport, bench};
 pub use command::Tessera;
 pub use error::CliError;
 pub use render::render;
-pub use run::{RunOptions, RunReport};
+pub use run::{Progress, RunOptions, RunReport};
 pub use sweep::{SweepMode, SweepOptions, SweepReport};
 pub use tessera_scene::{Extensions, Rule, RuleSite};
 

@@ -36,6 +36,7 @@ fn every_bundled_scene_checks() {
             mode: tessera_cli::SweepMode::Plan(dir.clone()),
             jobs: 1,
             threads: 1,
+            progress: tessera_cli::Progress::Quiet,
         };
         let report = tessera_cli::sweep(&options, &std::sync::atomic::AtomicBool::new(false))
             .unwrap_or_else(|e| panic!("{}: {e}", sweep.display()));

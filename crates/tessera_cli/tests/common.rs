@@ -38,7 +38,8 @@ pub fn run_options(scene: &Path, out: &Path) -> tessera_cli::RunOptions {
         seed: None,
         sets: Vec::new(),
         resume: None,
-        progress: false,
+        progress: tessera_cli::Progress::Quiet,
+        label: None,
     }
 }
 

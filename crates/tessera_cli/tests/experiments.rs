@@ -41,7 +41,13 @@ fn example_sweep(name: &str, sets: &[&str], grid: serde_json::Value) -> Vec<Row>
     let text = serde_json::json!({"version": 1, "scene": example(name), "sets": sets, "grid": grid});
     std::fs::write(&file, text.to_string()).unwrap();
     let out = tmp.path().join("sweep");
-    let options = SweepOptions { sweep: Some(file), mode: SweepMode::Run(out.clone()), jobs: 0, threads: 1 };
+    let options = SweepOptions {
+        sweep: Some(file),
+        mode: SweepMode::Run(out.clone()),
+        jobs: 0,
+        threads: 1,
+        progress: tessera_cli::Progress::Quiet,
+    };
     sweep(&options, &AtomicBool::new(false)).unwrap();
     sweep_rows(&out)
 }
@@ -163,7 +169,8 @@ fn first_steps_of(name: &str, phases: usize, extra: &[&str]) -> serde_json::Valu
         seed: None,
         sets,
         resume: None,
-        progress: false,
+        progress: tessera_cli::Progress::Quiet,
+        label: None,
     };
     tessera_cli::run(&options, &AtomicBool::new(false)).unwrap();
     let summary: serde_json::Value =

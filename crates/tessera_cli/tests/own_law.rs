@@ -120,7 +120,8 @@ fn a_law_of_ones_own_reads_its_section_and_overrides_from_the_scene() {
         seed: None,
         sets: sets.iter().map(|s| s.to_string()).collect(),
         resume: None,
-        progress: false,
+        progress: tessera_cli::Progress::Quiet,
+        label: None,
     };
     command.run(&options("run", &[]), &AtomicBool::new(false)).unwrap();
     let summary: serde_json::Value =

@@ -28,7 +28,8 @@ fn run_example(name: &str, out: &Path, sets: &[&str]) -> serde_json::Value {
         seed: None,
         sets: all.into_iter().map(String::from).collect(),
         resume: None,
-        progress: false,
+        progress: tessera_cli::Progress::Quiet,
+        label: None,
     };
     run(&options, &AtomicBool::new(false)).unwrap();
     serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()

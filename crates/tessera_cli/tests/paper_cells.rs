@@ -18,7 +18,8 @@ fn run_example(name: &str, out: &Path, threads: usize) {
         seed: None,
         sets: Vec::new(),
         resume: None,
-        progress: false,
+        progress: tessera_cli::Progress::Quiet,
+        label: None,
     };
     run(&options, &AtomicBool::new(false)).unwrap();
 }

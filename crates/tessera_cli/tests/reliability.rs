@@ -26,7 +26,8 @@ fn resume_in_place(dir: &Path) -> RunOptions {
         seed: None,
         sets: Vec::new(),
         resume: Some(dir.to_path_buf()),
-        progress: false,
+        progress: tessera_cli::Progress::Quiet,
+        label: None,
     }
 }
 

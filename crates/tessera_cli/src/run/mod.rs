@@ -12,6 +12,7 @@ mod checkpoint;
 mod measure;
 mod out_dir;
 mod outputs;
+mod progress;
 mod steps;
 
 use std::{
@@ -31,6 +32,8 @@ use tessera_sim::{Sim, SimError};
 use checkpoint::{CHECKPOINT_FILE, Checkpoint, scene_digest};
 use measure::{FreeWatch, WallInfo, cells_header, measure, travel, wall_infos};
 use outputs::{Outputs, write_force_plots, write_frame, write_picture};
+pub use progress::Progress;
+use progress::{Position, Reporter};
 use steps::scene_walls;
 pub use steps::{expected_steps, phase_time_steps, total_steps};
 
@@ -56,8 +59,10 @@ pub struct RunOptions {
     pub sets: Vec<String>,
     /// A run directory to continue from its checkpoint.
     pub resume: Option<PathBuf>,
-    /// Whether to draw a progress bar (on a terminal).
-    pub progress: bool,
+    /// How the run reports its progress on standard error.
+    pub progress: Progress,
+    /// The run's name in progress lines (a sweep names its runs by id).
+    pub label: Option<String>,
 }
 
 /// What a finished run reports.
@@ -197,7 +202,6 @@ fn drive<const D: usize, L: PairLaw>(
         previous_wall_time = cp.wall_time_s;
         phase_log = cp.phases_done.clone();
         resumed_mid_phase = true;
-        tracing::info!(step = cp.state.step, "resumed from checkpoint");
     } else {
         let m = measure(sim, walls, &plan.phases[0].name);
         match m.non_finite() {
@@ -215,14 +219,14 @@ fn drive<const D: usize, L: PairLaw>(
     free_watch.remember(&sim.drag_ties());
     // the step as the run starts (or resumes); each phase's own is in `phases`
     let dt = sim.dt();
-    let bar = progress_bar(options.progress, expected, sim.clock().step);
+    let mut reporter = Reporter::new(&options.progress, options.label.clone(), expected, sim.clock().step);
+    reporter.starts(sim.particle_count(), dt, checkpoint.as_ref().map(|cp| cp.state.step));
     let mut failure: Option<Failure> = initial_failure;
     // a rule that makes particles without bound is stopped while the memory
     // still holds a doubling (a division step) more
     let most_particles = (crate::memory::particles_that_fit(crate::memory::available()) / 2)
         .min(scene.numerics.max_particles)
         .min(tessera_scene::MAX_PARTICLES) as usize;
-    let (mut last_log, first_step) = (Instant::now(), sim.clock().step);
     let mut interrupted = false;
 
     'phases: while failure.is_none() && phase_index < plan.phases.len() {
@@ -246,7 +250,16 @@ fn drive<const D: usize, L: PairLaw>(
         }
         resumed_mid_phase = false;
         sim.set_phase(&phase.name);
-        tracing::info!(phase = %phase.name, step = sim.clock().step, time_s = sim.clock().time, "phase starts");
+        let strain = |sim: &Sim<D, L>| {
+            phase.stop.compression.as_ref().map(|c| travel(sim, &walls[c.wall], c.wall) / c.reference_length)
+        };
+        let clock = sim.clock();
+        reporter.phase_starts(&Position {
+            phase: &phase.name,
+            step: clock.step,
+            time_s: clock.time,
+            strain: strain(sim),
+        });
         let stopped_by = loop {
             let clock = sim.clock();
             if let Some(s) = phase.stop.steps
@@ -317,19 +330,8 @@ fn drive<const D: usize, L: PairLaw>(
                 out.flush()?;
             }
             if clock.step.is_multiple_of(64) {
-                bar.set_position(clock.step);
-                bar.set_message(format!("t = {:.4e} s, phase {}", clock.time, phase.name));
-                if last_log.elapsed().as_secs_f64() > 10.0 {
-                    last_log = Instant::now();
-                    let rate = (clock.step - first_step) as f64 / started.elapsed().as_secs_f64().max(1e-9);
-                    tracing::info!(
-                        step = clock.step,
-                        time_s = clock.time,
-                        steps_per_s = rate,
-                        expected_steps = expected,
-                        "progress"
-                    );
-                }
+                let at = Position { phase: &phase.name, step: clock.step, time_s: clock.time, strain: strain(sim) };
+                reporter.tick(&at);
             }
         };
         let clock = sim.clock();
@@ -369,7 +371,7 @@ fn drive<const D: usize, L: PairLaw>(
         }));
         phase_index += 1;
     }
-    bar.finish_and_clear();
+    reporter.finish();
 
     let clock = sim.clock();
     let wall_time = previous_wall_time + started.elapsed().as_secs_f64();
@@ -470,19 +472,6 @@ fn drive<const D: usize, L: PairLaw>(
         )));
     }
     Ok(RunReport { steps: clock.step, time: clock.time })
-}
-
-fn progress_bar(enabled: bool, total: u64, position: u64) -> indicatif::ProgressBar {
-    if !enabled {
-        return indicatif::ProgressBar::hidden();
-    }
-    let bar = indicatif::ProgressBar::with_draw_target(Some(total), indicatif::ProgressDrawTarget::stderr());
-    if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:30} step {pos}/{len} ({per_sec}, ETA {eta}) {msg}")
-    {
-        bar.set_style(style);
-    }
-    bar.set_position(position);
-    bar
 }
 
 /// How far past its target strain a compression phase may end (one step's

@@ -17,7 +17,11 @@ use std::{
     time::Instant,
 };
 
-use crate::{Tessera, error::CliError, run::RunOptions};
+use crate::{
+    Tessera,
+    error::CliError,
+    run::{Progress, RunOptions},
+};
 
 /// What `tessera sweep` is asked to do.
 #[derive(Clone, Debug)]
@@ -41,6 +45,10 @@ pub struct SweepOptions {
     pub jobs: usize,
     /// Worker threads of each run.
     pub threads: usize,
+    /// How the sweep reports: each run's lines carry its id; a bar (which
+    /// runs side by side cannot share) reports as lines do without them,
+    /// one line as each run ends.
+    pub progress: Progress,
 }
 
 /// What a sweep reports.
@@ -72,14 +80,14 @@ pub fn sweep<L: tessera_scene::SceneLaw>(
         SweepMode::Plan(dir) => {
             let file = spec_file()?;
             let planned = plan::write(command, file, &spec::read(file)?, dir)?;
-            eprintln!(
+            options.progress.say(&format!(
                 "planned {} runs in {}: submit with `cd {} && sbatch sweep.sbatch`, then `{} sweep --collect {}`",
                 planned.runs.len(),
                 dir.display(),
                 dir.display(),
                 command.program(),
                 dir.display()
-            );
+            ));
             return Ok(SweepReport { runs: planned.runs.len(), done: 0, dir: dir.clone() });
         }
         SweepMode::Run(dir) => {
@@ -144,7 +152,11 @@ fn run_all<L: tessera_scene::SceneLaw>(
                         seed: None,
                         sets: Vec::new(),
                         resume: None,
-                        progress: false,
+                        progress: match &options.progress {
+                            Progress::Bar => Progress::Quiet,
+                            lines => lines.clone(),
+                        },
+                        label: Some(run_plan.id.clone()),
                     };
                     let outcome = match command.run(&opts, interrupt) {
                         Ok(r) => format!("done: {} steps", r.steps),
@@ -156,12 +168,12 @@ fn run_all<L: tessera_scene::SceneLaw>(
                             e.to_string()
                         }
                     };
-                    eprintln!(
+                    options.progress.say(&format!(
                         "[{:>8.1} s] {} ({}): {outcome}",
                         started.elapsed().as_secs_f64(),
                         run_plan.id,
                         run_plan.sets.join(" ")
-                    );
+                    ));
                 }
             });
         }
