@@ -311,7 +311,8 @@ enum Command {
         #[arg(long = "set", value_name = "PATH=VALUE")]
         sets: Vec<String>,
     },
-    /// Render a frame (`frames/NNNNNN.vtp`) as a PNG.
+    /// Render a frame (`frames/NNNNNN.vtp`) as a PNG, with the walls beside it
+    /// (`walls/NNNNNN.vtp` of the same run directory).
     Render {
         /// The frame.
         frame: PathBuf,

@@ -2,7 +2,7 @@
 //! metrics, all in ascending particle id (independent of the packed order).
 
 use tessera_core::{CellMember, ContactForce, Force, Kind, Particle, Position, Radius, Real, Velocity};
-use tessera_io::{Disc, Frame, PictureInput, WallMark, category_colour, sequential_colour};
+use tessera_io::{Disc, Frame, PictureInput, WallFrame, WallMark, WallShape, category_colour, sequential_colour};
 use tessera_mechanics::PairLaw;
 use tessera_scene::ColourBy;
 use tessera_sim::Sim;
@@ -18,6 +18,8 @@ fn three<const D: usize>(v: &tessera_core::Vector<D>) -> [f64; 3] {
 /// The current state as a frame, by ascending particle id.
 pub fn frame<const D: usize, L: PairLaw>(sim: &mut Sim<D, L>) -> Frame {
     let colours: Vec<[u8; 3]> = sim.kinds().iter().map(|(_, k)| k.colour).collect();
+    let kind_names: Vec<String> = sim.kinds().iter().map(|(_, k)| k.name.clone()).collect();
+    let time = sim.clock().time;
     let world = sim.world_mut();
     let mut q = world.query::<(
         &Particle,
@@ -31,7 +33,7 @@ pub fn frame<const D: usize, L: PairLaw>(sim: &mut Sim<D, L>) -> Frame {
     )>();
     let mut rows: Vec<_> = q.iter(world).collect();
     rows.sort_by_key(|r| r.0.0);
-    let mut f = Frame::default();
+    let mut f = Frame { time, kind_names, ..Frame::default() };
     for (p, k, x, v, r, cell, force, contact) in rows {
         f.position.push(three(&x.0));
         f.id.push(p.0.0);
@@ -53,6 +55,43 @@ pub fn wall_marks<const D: usize, L: PairLaw>(sim: &Sim<D, L>) -> Vec<WallMark> 
         .iter()
         .map(|w| WallMark { point: three(&(w.origin + w.velocity * time)), normal: three(&w.normal) })
         .collect()
+}
+
+/// The walls as they stand with the particles of `frame`, each drawn across
+/// the particles' extent (at least a micrometre), named by `names`.
+pub fn wall_frame<const D: usize, L: PairLaw>(sim: &Sim<D, L>, frame: &Frame, names: &[String]) -> WallFrame {
+    let time = sim.clock().time;
+    let (mut low, mut high) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for (p, r) in frame.position.iter().zip(&frame.radius) {
+        for i in 0..D {
+            (low[i], high[i]) = (low[i].min(p[i] - r), high[i].max(p[i] + r));
+        }
+    }
+    let reactions = sim.wall_reactions();
+    let walls = sim
+        .walls()
+        .iter()
+        .enumerate()
+        .map(|(i, w)| {
+            let point = three(&w.position_at(time));
+            let (mut lo, mut hi) = (low, high);
+            for k in 0..3 {
+                // no particles, or a flat extent: a micrometre around the wall's point
+                if !(lo[k] <= hi[k]) || hi[k] - lo[k] < 1e-6 {
+                    (lo[k], hi[k]) = if k < D { (point[k] - 0.5e-6, point[k] + 0.5e-6) } else { (0.0, 0.0) };
+                }
+            }
+            let normal = three(&w.normal);
+            WallShape {
+                name: names.get(i).cloned().unwrap_or_else(|| format!("wall {i}")),
+                point,
+                normal,
+                force: reactions.get(i).map_or([0.0; 3], |r| three(&r.total())),
+                outline: tessera_io::wall_outline(point, normal, lo, hi, D),
+            }
+        })
+        .collect();
+    WallFrame { time, walls }
 }
 
 /// A picture of a frame, coloured as asked.

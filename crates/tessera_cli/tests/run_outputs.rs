@@ -110,7 +110,36 @@ fn run_directory_is_complete_and_vtk_reads_its_frames() {
             assert!(frame["arrays"].as_array().unwrap().iter().any(|a| a == name), "frame {k}: no {name}");
         }
         assert!(pvd.contains(&format!("file=\"frames/{k:06}.vtp\"")));
+        // a frame names its kinds and holds its time (VTK prints the time to 6 digits)
+        let fields = &frame["fields"];
+        assert_eq!(fields["kind_names"], serde_json::json!(["M", "C", "NM", "N", "P", "BM"]), "frame {k}");
+        let time = frame["time"].as_f64().unwrap();
+        let stamped: f64 = fields["TimeValue"][0].as_str().unwrap().parse().unwrap();
+        assert!((stamped - time).abs() <= 1e-5 * time.max(1e-300), "frame {k}: TimeValue {stamped} against {time}");
+        assert!(frame["kind"].as_array().unwrap().iter().all(|i| i == 1), "every particle is C, kind_names[1]");
+        // the walls beside it, at its time: the floor and the plate as lines across the particles
+        let walls = &frame["walls"];
+        assert_eq!(walls["file"], format!("walls/{k:06}.vtp"));
+        assert_eq!(walls["time"], frame["time"]);
+        assert_eq!(walls["fields"]["wall_names"], serde_json::json!(["floor", "plate"]));
+        assert_eq!((walls["lines"].as_u64(), walls["polys"].as_u64()), (Some(2), Some(0)));
+        assert_eq!(walls["normal"], serde_json::json!([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]]));
+        let ys: Vec<f64> = walls["points"].as_array().unwrap().iter().map(|p| p[1].as_f64().unwrap()).collect();
+        let (floor, plate) = (ys[0], ys[2]);
+        assert_eq!((ys[1], ys[3]), (floor, plate), "each wall is a line of constant y");
+        assert_eq!(floor, -0.3e-6, "the floor does not move");
+        // the plate starts at 4 um and moves down at 30 um/s once the relaxation (400 steps) is over
+        assert!(plate <= 4.0e-6 && plate > 3.0e-6, "plate at {plate}");
+        // the free particle at y = 4.2 um lies outside the plate; the lattice lies between the walls
+        assert!(frame["y_min"].as_f64().unwrap() > floor);
+        // the particles push the floor down and the plate up, once they touch it
+        let force = walls["force"].as_array().unwrap();
+        assert!(force[0][1].as_f64().unwrap() <= 0.0 && force[1][1].as_f64().unwrap() >= 0.0, "{force:?}");
     }
+    // Tessera reads its own walls back as it wrote them
+    let text = std::fs::read_to_string(out.join("walls/000001.vtp")).unwrap();
+    let walls = tessera_io::read_walls_vtp(&text).unwrap();
+    assert_eq!(walls.walls.iter().map(|w| w.name.as_str()).collect::<Vec<_>>(), ["floor", "plate"]);
 }
 
 fn read(dir: &Path, file: &str) -> Vec<u8> {
@@ -332,6 +361,12 @@ fn a_3d_scene_runs_and_is_pictured_in_two_panels() {
     assert_eq!(s["particles"]["by_kind"]["M"], 363);
     let frame = tessera_io::read_vtp(&std::fs::read_to_string(out.join("frames/000002.vtp")).unwrap()).unwrap();
     assert!(frame.position.iter().any(|p| p[2].abs() > 1e-7), "3D frames carry z");
+    // the floor is a quadrilateral in its plane, y = -1.7 um, wider than the ball (1.5 um radius)
+    let walls = tessera_io::read_walls_vtp(&std::fs::read_to_string(out.join("walls/000002.vtp")).unwrap()).unwrap();
+    let outline = &walls.walls[0].outline;
+    assert_eq!(outline.len(), 4);
+    assert!(outline.iter().all(|p| (p[1] + 1.7e-6).abs() < 1e-12), "{outline:?}");
+    assert!(outline.iter().all(|p| p[0].abs() > 1.5e-6 && p[2].abs() > 1.5e-6), "{outline:?}");
     let png = std::fs::read(out.join("final.png")).unwrap();
     // PNG header: width at bytes 16..20
     assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), 400);

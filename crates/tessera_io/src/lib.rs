@@ -18,4 +18,4 @@ pub use contact_sheet::{SheetTile, contact_sheet};
 pub use picture::{Disc, PictureInput, WallMark, category_colour, render_png, scale_bar_length, sequential_colour};
 pub use plot::{Series, svg_plot};
 pub use table::Table;
-pub use vtp::{Frame, pvd, read_vtp, vtp};
+pub use vtp::{Frame, PvdEntry, WallFrame, WallShape, pvd, read_vtp, read_walls_vtp, vtp, wall_outline, walls_vtp};

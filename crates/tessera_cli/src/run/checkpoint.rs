@@ -197,3 +197,8 @@ impl<const D: usize> Checkpoint<D> {
 pub(super) fn frame_name(k: usize) -> String {
     format!("frames/{k:06}.vtp")
 }
+
+/// The walls of frame `k` (in a scene with walls), relative to the run directory.
+pub(super) fn walls_name(k: usize) -> String {
+    format!("walls/{k:06}.vtp")
+}

@@ -49,7 +49,7 @@ pub(super) const FORCE_HEADER: &[&str] =
 /// Wall geometry the metrics need: initial point, normal, and the reference
 /// length of a compression, if any phase names one.
 pub(super) struct WallInfo<const D: usize> {
-    name: String,
+    pub name: String,
     start: Vector<D>,
     normal: Vector<D>,
     moving: bool,

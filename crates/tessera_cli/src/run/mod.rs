@@ -126,8 +126,9 @@ fn run_in<const D: usize, L: SceneLaw>(
     let dts = phase_time_steps(&mut sim, &plan)?;
     let steps = expected_steps(&plan, &scene_walls(&sim, scene), &dts);
     let expected = total_steps(&plan, &steps, scene.numerics.max_steps)?;
+    let wall_names: Vec<String> = walls.iter().map(|w| w.name.clone()).collect();
     let (checkpoint, out) = match &options.resume {
-        None => (None, Outputs::new(&options.out, &header)),
+        None => (None, Outputs::new(&options.out, &header, &wall_names)),
         Some(dir) => {
             out_dir::refuse_links(dir)?;
             let cp = Checkpoint::<D>::read(dir, &scene_value)?;
@@ -135,7 +136,7 @@ fn run_in<const D: usize, L: SceneLaw>(
             cp.check(&plan, scene.numerics.max_steps, &path)?;
             sim.restore_state(&cp.state)
                 .map_err(|e| CliError::BadInput(format!("--resume {}: checkpoint.state.{e}", path.display())))?;
-            let out = Outputs::resumed(&options.out, dir, &cp, &header)?;
+            let out = Outputs::resumed(&options.out, dir, &cp, &header, &wall_names)?;
             (Some(cp), out)
         }
     };
@@ -171,7 +172,7 @@ fn drive<const D: usize, L: PairLaw>(
 ) -> Result<RunReport, CliError> {
     let Driven { plan, walls, expected, options, scene, scene_value } = *run;
     let dir = options.out.as_path();
-    out_dir::subdirectories(dir, &["frames", "images"])?;
+    out_dir::subdirectories(dir, &["frames", "walls", "images"])?;
     let resolved_path = dir.join(RESOLVED_SCENE_FILE);
     let resolved_text = serde_json::to_string_pretty(&scene_value).unwrap_or_default();
     write_atomic(&resolved_path, resolved_text.as_bytes()).map_err(|e| io(&resolved_path, e))?;

@@ -7,13 +7,13 @@ use std::{
 };
 
 use tessera_core::Real;
-use tessera_io::{Series, Table, render_png, svg_plot, write_atomic};
+use tessera_io::{PvdEntry, Series, Table, render_png, svg_plot, write_atomic};
 use tessera_mechanics::PairLaw;
 use tessera_scene::Plan;
 use tessera_sim::Sim;
 
 use super::{
-    checkpoint::{Checkpoint, frame_name},
+    checkpoint::{Checkpoint, frame_name, walls_name},
     measure::{FORCE_HEADER, METRICS_HEADER, WALLS_HEADER, record_cells},
 };
 use crate::{
@@ -29,13 +29,16 @@ pub(super) struct Outputs {
     pub force: Table,
     pub cells: Table,
     pub frames: Vec<(Real, String)>,
+    /// The walls' names: each frame has a walls file beside it when there are any.
+    pub wall_names: Vec<String>,
     pub images: u64,
     pub last_flush: Instant,
 }
 
 impl Outputs {
-    /// No rows yet, for a run into `dir` whose `cells.csv` has `cells_header`.
-    pub fn new(dir: &Path, cells_header: &[String]) -> Self {
+    /// No rows yet, for a run into `dir` whose `cells.csv` has `cells_header`
+    /// and whose walls are `wall_names`.
+    pub fn new(dir: &Path, cells_header: &[String], wall_names: &[String]) -> Self {
         Self {
             dir: dir.to_path_buf(),
             metrics: Table::new(METRICS_HEADER),
@@ -43,6 +46,7 @@ impl Outputs {
             force: Table::new(FORCE_HEADER),
             cells: Table::new(&cells_header.iter().map(String::as_str).collect::<Vec<_>>()),
             frames: Vec::new(),
+            wall_names: wall_names.to_vec(),
             images: 0,
             last_flush: Instant::now(),
         }
@@ -55,6 +59,7 @@ impl Outputs {
         from: &Path,
         cp: &Checkpoint<D>,
         cells_header: &[String],
+        wall_names: &[String],
     ) -> Result<Self, CliError> {
         let read = |name: &str, header: &[&str], rows: usize| -> Result<Table, CliError> {
             let path = from.join(name);
@@ -71,12 +76,14 @@ impl Outputs {
         };
         let header: Vec<&str> = cells_header.iter().map(String::as_str).collect();
         for (k, (_, name)) in cp.frames.iter().enumerate() {
-            let path = from.join(name);
-            if !path.is_file() {
-                return Err(CliError::BadInput(format!(
-                    "--resume: {} is missing (checkpoint.frames[{k}])",
-                    path.display()
-                )));
+            let walls = (!wall_names.is_empty()).then(|| walls_name(k));
+            for path in std::iter::once(from.join(name)).chain(walls.map(|w| from.join(w))) {
+                if !path.is_file() {
+                    return Err(CliError::BadInput(format!(
+                        "--resume: {} is missing (checkpoint.frames[{k}])",
+                        path.display()
+                    )));
+                }
             }
         }
         Ok(Self {
@@ -86,6 +93,7 @@ impl Outputs {
             force: read("force_displacement.csv", FORCE_HEADER, cp.force_rows)?,
             cells: read("cells.csv", &header, cp.cells_rows)?,
             frames: cp.frames.clone(),
+            wall_names: wall_names.to_vec(),
             images: cp.images,
             last_flush: Instant::now(),
         })
@@ -102,8 +110,15 @@ impl Outputs {
             let path = self.dir.join(name);
             table.write(&path).map_err(|e| io(&path, e))?;
         }
+        let mut entries = Vec::new();
+        for (k, (time, file)) in self.frames.iter().enumerate() {
+            entries.push(PvdEntry { time: *time, part: 0, file: file.clone() });
+            if !self.wall_names.is_empty() {
+                entries.push(PvdEntry { time: *time, part: 1, file: walls_name(k) });
+            }
+        }
         let path = self.dir.join("frames.pvd");
-        write_atomic(&path, tessera_io::pvd(&self.frames).as_bytes()).map_err(|e| io(&path, e))?;
+        write_atomic(&path, tessera_io::pvd(&entries).as_bytes()).map_err(|e| io(&path, e))?;
         self.last_flush = Instant::now();
         Ok(())
     }
@@ -124,6 +139,11 @@ pub(super) fn write_frame<const D: usize, L: PairLaw>(sim: &mut Sim<D, L>, out: 
     }
     record_cells(sim, &frame, out);
     let name = frame_name(out.frames.len());
+    if !out.wall_names.is_empty() {
+        let path = out.dir.join(walls_name(out.frames.len()));
+        let walls = observe::wall_frame(sim, &frame, &out.wall_names);
+        write_atomic(&path, tessera_io::walls_vtp(&walls).as_bytes()).map_err(|e| io(&path, e))?;
+    }
     let path = out.dir.join(&name);
     write_atomic(&path, tessera_io::vtp(&frame).as_bytes()).map_err(|e| io(&path, e))?;
     out.frames.push((sim.clock().time, name));
