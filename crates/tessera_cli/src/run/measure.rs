@@ -247,7 +247,8 @@ pub(super) fn measure<const D: usize, L: PairLaw>(
         let point = w.origin + w.velocity * clock.time;
         let force = reactions.get(i).map_or(Vector::<D>::zeros(), |r| r.total());
         // the force the particles press the wall with, against its normal
-        let normal_force = -force.dot(&info.normal);
+        // (0 - f, not -f: an untouched wall reads 0, not -0)
+        let normal_force = 0.0 - force.dot(&info.normal);
         let t = travel(sim, info, i);
         let c = |v: &Vector<D>, d: usize| if d < D { num(v[d]) } else { num(0.0) };
         m.walls.push(vec![
