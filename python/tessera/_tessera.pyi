@@ -1,0 +1,26 @@
+"""The extension module (Rust): the verbs in-process and the frame readers."""
+
+from pathlib import Path
+from typing import Any
+
+__version__: str
+
+class SceneError(ValueError): ...
+class UnstableError(RuntimeError): ...
+
+def run(
+    scene: Path | None,
+    out: Path,
+    threads: int = 1,
+    sets: list[str] = ...,
+    seed: int | None = None,
+    resume: Path | None = None,
+    progress_every: float | None = 30.0,
+) -> tuple[int, float]: ...
+def sweep(
+    sweep: Path, out: Path, jobs: int = 0, threads: int = 1, progress_every: float | None = 30.0
+) -> tuple[int, int]: ...
+def check(scene: Path, sets: list[str] = ..., seed: int | None = None) -> str: ...
+def schema() -> str: ...
+def read_frame(path: Path) -> dict[str, Any]: ...
+def read_walls(path: Path) -> list[dict[str, Any]]: ...
