@@ -14,6 +14,19 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
 }
 
+/// A tick's label with as many decimals as its step needs: `0`, `2.5`, `0.25`.
+fn tick_label(v: f64, step: f64) -> String {
+    let decimals = if step > 0.0 && step.is_finite() { (-step.log10().floor()).clamp(0.0, 12.0) as usize } else { 3 };
+    // a 2.5 step needs one decimal more than its power of ten
+    let decimals = decimals + usize::from(((step / 10f64.powi(-(decimals as i32))).fract() - 0.5).abs() < 1e-6);
+    let text = format!("{v:.decimals$}");
+    if text.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+        text.trim_start_matches('-').to_string()
+    } else {
+        text
+    }
+}
+
 /// Tick positions: a 1-2-5 step giving about five ticks over [lo, hi].
 fn ticks(lo: f64, hi: f64) -> Vec<f64> {
     let span = hi - lo;
@@ -69,25 +82,28 @@ pub fn svg_plot(title: &str, x_label: &str, y_label: &str, series: &[Series]) ->
         writeln!(out, r#"<text x="{}" y="24" text-anchor="middle" font-size="15">{}</text>"#, w / 2.0, escape(title));
     let (l, r, t, b) = (ml, w - mr, mt, h - mb);
     let _ = writeln!(out, r#"<rect x="{l}" y="{t}" width="{}" height="{}" fill="none" stroke="black"/>"#, r - l, b - t);
-    for x in ticks(x0, x1) {
+    let step = |t: &[f64]| if t.len() > 1 { t[1] - t[0] } else { 0.0 };
+    let x_ticks = ticks(x0, x1);
+    for &x in &x_ticks {
         let _ = writeln!(
             out,
-            r#"<line x1="{0}" y1="{b}" x2="{0}" y2="{1}" stroke="black"/><text x="{0}" y="{2}" text-anchor="middle">{3:.3e}</text>"#,
+            r#"<line x1="{0}" y1="{b}" x2="{0}" y2="{1}" stroke="black"/><text x="{0}" y="{2}" text-anchor="middle">{3}</text>"#,
             sx(x),
             b + 5.0,
             b + 20.0,
-            x
+            tick_label(x, step(&x_ticks))
         );
     }
-    for y in ticks(y0, y1) {
+    let y_ticks = ticks(y0, y1);
+    for &y in &y_ticks {
         let _ = writeln!(
             out,
-            r#"<line x1="{l}" y1="{0}" x2="{1}" y2="{0}" stroke="black"/><text x="{2}" y="{3}" text-anchor="end">{4:.3e}</text>"#,
+            r#"<line x1="{l}" y1="{0}" x2="{1}" y2="{0}" stroke="black"/><text x="{2}" y="{3}" text-anchor="end">{4}</text>"#,
             sy(y),
             l - 5.0,
             l - 8.0,
             sy(y) + 4.0,
-            y
+            tick_label(y, step(&y_ticks))
         );
     }
     let _ = writeln!(
@@ -135,6 +151,16 @@ pub fn svg_plot(title: &str, x_label: &str, y_label: &str, series: &[Series]) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tick_labels_have_the_decimals_their_step_needs() {
+        assert_eq!(tick_label(4.0, 2.0), "4");
+        assert_eq!(tick_label(0.5, 0.5), "0.5");
+        assert_eq!(tick_label(0.25, 0.25), "0.25");
+        assert_eq!(tick_label(-0.0, 0.2), "0.0");
+        assert_eq!(tick_label(1500.0, 500.0), "1500");
+        assert_eq!(tick_label(0.02, 0.01), "0.02");
+    }
 
     #[test]
     fn ticks_step_by_one_two_five() {

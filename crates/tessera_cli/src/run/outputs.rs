@@ -165,13 +165,15 @@ pub(super) fn write_picture<const D: usize, L: PairLaw>(
 /// and, for a 2D section, eq 13's plate force (`force_eq13.svg`).
 pub(super) fn write_force_plots(out: &Outputs, dir: &Path) -> Result<(), CliError> {
     let plots = [
-        (5, "force_displacement.svg", "Force against wall displacement", "force on the wall (N)"),
-        (6, "force_eq13.svg", "Plate force (eq 13) against wall displacement", "eq 13 plate force (N)"),
+        (5, "force_displacement.svg", "Force against wall displacement", "force on the wall (nN)"),
+        (6, "force_eq13.svg", "Plate force (eq 13) against wall displacement", "eq 13 plate force (nN)"),
     ];
     for (column, file, title, y_label) in plots {
         let mut series: Vec<Series> = Vec::new();
         for row in out.force.rows() {
             let (Ok(x), Ok(y)) = (row[3].parse::<f64>(), row[column].parse::<f64>()) else { continue };
+            // plotted in the units a reader of cells thinks in: um and nN (the table stays SI)
+            let (x, y) = (x * 1e6, y * 1e9);
             match series.iter_mut().find(|s| s.name == row[2]) {
                 Some(s) => s.points.push((x, y)),
                 None => series.push(Series { name: row[2].clone(), points: vec![(x, y)] }),
@@ -180,7 +182,7 @@ pub(super) fn write_force_plots(out: &Outputs, dir: &Path) -> Result<(), CliErro
         if series.is_empty() {
             continue;
         }
-        let svg = svg_plot(title, "wall displacement (m)", y_label, &series);
+        let svg = svg_plot(title, "wall displacement (µm)", y_label, &series);
         let path = dir.join(file);
         write_atomic(&path, svg.as_bytes()).map_err(|e| io(&path, e))?;
     }
