@@ -2,7 +2,9 @@
 //! metrics, all in ascending particle id (independent of the packed order).
 
 use tessera_core::{CellMember, ContactForce, Force, Kind, Particle, Position, Radius, Real, Velocity};
-use tessera_io::{Disc, Frame, PictureInput, WallFrame, WallMark, WallShape, category_colour, sequential_colour};
+use tessera_io::{
+    Disc, Frame, Legend, PictureInput, WallFrame, WallMark, WallShape, category_colour, sequential_colour,
+};
 use tessera_mechanics::PairLaw;
 use tessera_scene::ColourBy;
 use tessera_sim::Sim;
@@ -94,8 +96,15 @@ pub fn wall_frame<const D: usize, L: PairLaw>(sim: &Sim<D, L>, frame: &Frame, na
     WallFrame { time, walls }
 }
 
-/// A picture of a frame, coloured as asked.
-pub fn picture(frame: &Frame, dimension: usize, walls: Vec<WallMark>, colour_by: ColourBy) -> PictureInput {
+/// A picture of a frame, coloured as asked, with its key: the legend of
+/// the colours, the time and, while a wall compresses, the strain.
+pub fn picture(
+    frame: &Frame,
+    dimension: usize,
+    walls: Vec<WallMark>,
+    colour_by: ColourBy,
+    strain: Option<Real>,
+) -> PictureInput {
     let speed: Vec<Real> = frame.velocity.iter().map(|v| v.iter().map(|c| c * c).sum::<f64>().sqrt()).collect();
     let scale = |values: &[Real]| values.iter().copied().fold(0.0, Real::max).max(Real::MIN_POSITIVE);
     let (force_max, speed_max) = (scale(&frame.contact_force), scale(&speed));
@@ -107,12 +116,61 @@ pub fn picture(frame: &Frame, dimension: usize, walls: Vec<WallMark>, colour_by:
                 ColourBy::Kind => frame.colour[i],
                 ColourBy::ContactForce => sequential_colour(frame.contact_force[i] / force_max),
                 ColourBy::Speed => sequential_colour(speed[i] / speed_max),
-                ColourBy::Cell if frame.cell[i] < 0 => [200, 200, 200],
+                ColourBy::Cell if frame.cell[i] < 0 => NO_CELL,
                 ColourBy::Cell => category_colour(frame.cell[i] as u64),
             },
         })
         .collect();
-    PictureInput { dimension, discs, walls }
+    let legend = match colour_by {
+        ColourBy::Kind => kinds_legend(frame),
+        ColourBy::Cell => cells_legend(frame),
+        ColourBy::ContactForce => {
+            Legend::Ramp { label: "contact force".into(), max: force_max * 1e9, unit: "nN".into() }
+        }
+        ColourBy::Speed => Legend::Ramp { label: "speed".into(), max: speed_max * 1e6, unit: "µm/s".into() },
+    };
+    let mut stamp = vec![format!("t = {}", seconds(frame.time))];
+    stamp.extend(strain.map(|e| format!("strain {:.1}%", 100.0 * e)));
+    PictureInput { dimension, discs, walls, legend, stamp }
+}
+
+/// The colour of particles in no cell when colouring by cell.
+const NO_CELL: [u8; 3] = [200, 200, 200];
+
+/// The kinds present in the frame, by name, in their colours.
+fn kinds_legend(frame: &Frame) -> Legend {
+    let mut seen: Vec<(i32, [u8; 3])> = Vec::new();
+    for (&k, &c) in frame.kind.iter().zip(&frame.colour) {
+        if !seen.iter().any(|(s, _)| *s == k) {
+            seen.push((k, c));
+        }
+    }
+    seen.sort_by_key(|(k, _)| *k);
+    let name = |k: i32| frame.kind_names.get(k as usize).cloned().unwrap_or_else(|| format!("kind {k}"));
+    Legend::Categories(seen.into_iter().map(|(k, c)| (name(k), c)).collect())
+}
+
+/// The cells' colours: ten that repeat, so the legend names the first cells
+/// of each colour and says that they repeat.
+fn cells_legend(frame: &Frame) -> Legend {
+    let mut cells: Vec<i64> = frame.cell.iter().copied().filter(|&c| c >= 0).collect();
+    cells.sort_unstable();
+    cells.dedup();
+    let mut entries: Vec<(String, [u8; 3])> =
+        cells.iter().take(10).map(|&c| (format!("cell {c}"), category_colour(c as u64))).collect();
+    if cells.len() > 10 {
+        entries.push((format!("... ({} cells, colours repeat)", cells.len()), [255, 255, 255]));
+    }
+    if frame.cell.iter().any(|&c| c < 0) {
+        entries.push(("no cell".into(), NO_CELL));
+    }
+    Legend::Categories(entries)
+}
+
+/// A simulated time as a stamp reads it: `0.25 s`, `12.5 s`, `1500 s`.
+fn seconds(t: Real) -> String {
+    let digits = if t == 0.0 || t >= 100.0 { 0 } else { (3 - t.abs().log10().floor() as i32).clamp(1, 8) as usize };
+    format!("{t:.digits$} s")
 }
 
 /// Scalar metrics of the current state, by name (SI units in the names).

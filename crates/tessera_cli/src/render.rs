@@ -33,7 +33,7 @@ pub fn render(frame: &Path, out: &Path, colour_by: ColourBy, width_px: u32) -> R
         .map_err(|e| CliError::BadInput(format!("{}: not a Tessera frame ({e})", frame.display())))?;
     let dimension = if data.position.iter().all(|p| p[2] == 0.0) { 2 } else { 3 };
     let walls = walls_beside(frame)?;
-    let input = observe::picture(&data, dimension, walls, colour_by);
+    let input = observe::picture(&data, dimension, walls, colour_by, None);
     let png = render_png(&input, width_px).map_err(|e| io(out, e))?;
     write_atomic(out, &png).map_err(|e| io(out, e))
 }

@@ -2,7 +2,7 @@
 //! tile labelled with the parameters of its run (an 8x8 bitmap font, so that
 //! no font needs to be installed where the sheet is made).
 
-use font8x8::UnicodeFonts;
+use crate::text::{advance, draw_text};
 use tiny_skia::{Color, Paint, Pixmap, PixmapPaint, Rect, Transform};
 
 /// One tile of a contact sheet.
@@ -30,7 +30,7 @@ const GAP: u32 = 8;
 /// let disc = PictureInput {
 ///     dimension: 2,
 ///     discs: vec![Disc { centre: [0.0; 3], radius: 1e-6, colour: [200, 50, 50] }],
-///     walls: vec![],
+///     ..PictureInput::default()
 /// };
 /// let tile = SheetTile { png: Some(render_png(&disc, 100).unwrap()), label: vec!["k=1".into()] };
 /// let missing = SheetTile { png: None, label: vec!["k=2".into(), "missing".into()] };
@@ -49,7 +49,7 @@ pub fn contact_sheet(tiles: &[SheetTile], columns: usize, tile_width: u32) -> Re
     let picture_h = pictures.iter().flatten().map(scaled_height).fold(f64::from(tile_width) * 0.5, f64::max) as u32;
     // a line longer than the tile continues on the next: a parameter's value
     // (a JSON array, a kind table) is read whole
-    let per_line = (tile_width / (8 * TEXT_SCALE)).max(1) as usize;
+    let per_line = (tile_width / advance(TEXT_SCALE)).max(1) as usize;
     let labels: Vec<Vec<String>> = tiles.iter().map(|t| wrapped(&t.label, per_line)).collect();
     let label_lines = labels.iter().map(Vec::len).max().unwrap_or(0) as u32;
     let tile_h = label_lines * LINE + picture_h;
@@ -64,7 +64,7 @@ pub fn contact_sheet(tiles: &[SheetTile], columns: usize, tile_width: u32) -> Re
         let left = GAP + col * (tile_width + GAP);
         let top = GAP + row * (tile_h + GAP);
         for (line, text) in label.iter().enumerate() {
-            draw_text(&mut sheet, text, left, top + line as u32 * LINE + 2, tile_width);
+            draw_text(&mut sheet, text, (left, top + line as u32 * LINE + 2), TEXT_SCALE, [0, 0, 0], tile_width);
         }
         let picture_top = top + label_lines * LINE;
         match picture {
@@ -103,30 +103,6 @@ fn solid(rgb: [u8; 3]) -> Paint<'static> {
     let mut paint = Paint::default();
     paint.set_color_rgba8(rgb[0], rgb[1], rgb[2], 255);
     paint
-}
-
-/// Draws `text` in black from (`left`, `top`), clipped to `max_width` pixels;
-/// characters the font lacks are drawn as `?`.
-fn draw_text(sheet: &mut Pixmap, text: &str, left: u32, top: u32, max_width: u32) {
-    let paint = solid([0, 0, 0]);
-    let advance = 8 * TEXT_SCALE;
-    for (i, c) in text.chars().enumerate() {
-        let x0 = left + i as u32 * advance;
-        if x0 + advance > left + max_width {
-            break;
-        }
-        let glyph = font8x8::BASIC_FONTS.get(c).or_else(|| font8x8::BASIC_FONTS.get('?')).unwrap_or([0; 8]);
-        for (y, bits) in glyph.iter().enumerate() {
-            for x in 0..8 {
-                if bits & (1 << x) != 0 {
-                    let (px, py) = (x0 + x * TEXT_SCALE, top + y as u32 * TEXT_SCALE);
-                    if let Some(r) = Rect::from_xywh(px as f32, py as f32, TEXT_SCALE as f32, TEXT_SCALE as f32) {
-                        sheet.fill_rect(r, &paint, Transform::identity(), None);
-                    }
-                }
-            }
-        }
-    }
 }
 
 #[cfg(test)]

@@ -11,11 +11,15 @@ mod contact_sheet;
 mod picture;
 mod plot;
 mod table;
+mod text;
 mod vtp;
 
 pub use atomic::write_atomic;
 pub use contact_sheet::{SheetTile, contact_sheet};
-pub use picture::{Disc, PictureInput, WallMark, category_colour, render_png, scale_bar_length, sequential_colour};
+pub use picture::{
+    Disc, Legend, PictureInput, WallMark, category_colour, length_label, render_png, scale_bar_length,
+    sequential_colour,
+};
 pub use plot::{Series, svg_plot};
 pub use table::Table;
 pub use vtp::{Frame, PvdEntry, WallFrame, WallShape, pvd, read_vtp, read_walls_vtp, vtp, wall_outline, walls_vtp};

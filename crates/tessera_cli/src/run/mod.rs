@@ -313,7 +313,7 @@ fn drive<const D: usize, L: PairLaw>(
             }
             if plan.images.is_some_and(|f| f.due(clock.step, before, clock.time)) {
                 let path = dir.join(format!("images/{:06}.png", out.images));
-                write_picture(sim, plan, &path)?;
+                write_picture(sim, plan, &path, strain(sim))?;
                 out.images += 1;
             }
             if plan.checkpoint.is_some_and(|f: Interval| f.due(clock.step, before, clock.time)) {
@@ -357,7 +357,7 @@ fn drive<const D: usize, L: PairLaw>(
             break 'phases;
         }
         if plan.images_at_phase_ends {
-            write_picture(sim, plan, &dir.join(format!("images/{}.png", phase.name)))?;
+            write_picture(sim, plan, &dir.join(format!("images/{}.png", phase.name)), strain(sim))?;
         }
         let at_end: serde_json::Map<String, Value> = at_end.named.into_iter().map(|(k, v)| (k, json!(v))).collect();
         phase_log.push(json!({
@@ -399,7 +399,11 @@ fn drive<const D: usize, L: PairLaw>(
     if finite && plan.frames.is_some() && out.frames.last().is_none_or(|f| f.0 != clock.time) {
         write_frame(sim, &mut out)?;
     }
-    write_picture(sim, plan, &dir.join("final.png"))?;
+    let final_strain = plan
+        .phases
+        .get(phase_index.min(plan.phases.len() - 1))
+        .and_then(|p| p.stop.compression.as_ref().map(|c| travel(sim, &walls[c.wall], c.wall) / c.reference_length));
+    write_picture(sim, plan, &dir.join("final.png"), final_strain)?;
     write_force_plots(&out, dir)?;
     out.flush()?;
 

@@ -150,13 +150,15 @@ pub(super) fn write_frame<const D: usize, L: PairLaw>(sim: &mut Sim<D, L>, out: 
     out.flush()
 }
 
+/// A picture of the current state, stamped with the compression's `strain` if one runs.
 pub(super) fn write_picture<const D: usize, L: PairLaw>(
     sim: &mut Sim<D, L>,
     plan: &Plan<D>,
     path: &Path,
+    strain: Option<Real>,
 ) -> Result<(), CliError> {
     let frame = observe::frame(sim);
-    let input = observe::picture(&frame, D, observe::wall_marks(sim), plan.colour_by);
+    let input = observe::picture(&frame, D, observe::wall_marks(sim), plan.colour_by, strain);
     let png = render_png(&input, plan.width_px).map_err(|e| io(path, e))?;
     write_atomic(path, &png).map_err(|e| io(path, e))
 }
