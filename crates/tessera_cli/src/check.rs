@@ -5,14 +5,14 @@
 
 use std::{fmt::Write, path::Path};
 
-use tessera_core::KindId;
+use tessera_core::{KindId, KindParams, Real};
 use tessera_mechanics::anchoring::Tie;
-use tessera_scene::{Extensions, PreparedPhase, Scene, SceneLaw};
+use tessera_scene::{Extensions, LengthUnit, PreparedPhase, Scene, SceneLaw};
 
 use crate::{
     error::CliError,
     run::{expected_steps, phase_time_steps},
-    scene_io,
+    scene_io, traps,
 };
 
 /// Checks the scene and returns the report text.
@@ -22,15 +22,57 @@ pub fn check<L: SceneLaw>(
     sets: &[String],
     seed: Option<u64>,
 ) -> Result<String, CliError> {
-    let scene = scene_io::load(path, sets, seed)?;
+    let (scene, unit) = scene_io::load_with_unit(path, sets, seed)?;
+    let unit = match unit {
+        LengthUnit::Metre => "m",
+        LengthUnit::Micrometre => "um",
+    };
+    // the same scene with the bundled scenes' kinds, for its step (none when
+    // the scene's builders name kinds of its own)
+    let with_bundled_kinds = |scene: &Scene| -> Option<(Real, Vec<KindParams>)> {
+        let (sim, _) = tessera_scene::prepare_with::<2, L>(scene, extensions).ok()?.build().ok()?;
+        let kinds = sim.kinds().iter().map(|(_, k)| k.clone()).collect();
+        Some((sim.critical_step().dt, kinds))
+    };
+    let bundled_sets: Vec<String> = sets.iter().cloned().chain([traps::BUNDLED_KINDS.to_string()]).collect();
+    let bundled = scene_io::load(path, &bundled_sets, seed)
+        .ok()
+        .filter(|s| s.dimension == 2)
+        .and_then(|s| with_bundled_kinds(&s));
     match scene.dimension {
-        2 => report::<2, L>(extensions, &scene),
-        3 => report::<3, L>(extensions, &scene),
+        2 => report::<2, L>(extensions, &scene, unit, bundled),
+        3 => report::<3, L>(extensions, &scene, unit, None),
         d => Err(CliError::BadInput(format!("dimension: must be 2 or 3, got {d}"))),
     }
 }
 
-fn report<const D: usize, L: SceneLaw>(extensions: &Extensions<L>, scene: &Scene) -> Result<String, CliError> {
+/// The kinds' parameters that differ from the bundled kinds' by more than
+/// a factor of two, as `M beta = 5.000e-2 kg/s (bundled 2.000e-3)`.
+fn kind_differences(ours: &[(KindParams, usize)], bundled: &[KindParams]) -> Vec<String> {
+    let mut out = Vec::new();
+    for (k, _) in ours.iter().filter(|(_, n)| *n > 0) {
+        let Some(b) = bundled.iter().find(|b| b.name == k.name) else { continue };
+        let fields = [
+            ("beta", k.drag, b.drag, "kg/s"),
+            ("mass", k.mass, b.mass, "kg"),
+            ("E", k.youngs_modulus, b.youngs_modulus, "Pa"),
+            ("R", k.radius, b.radius, "m"),
+        ];
+        for (name, a, z, unit) in fields {
+            if a > 2.0 * z || 2.0 * a < z {
+                out.push(format!("{} {name} = {a:.3e} {unit} (bundled {z:.3e})", k.name));
+            }
+        }
+    }
+    out
+}
+
+fn report<const D: usize, L: SceneLaw>(
+    extensions: &Extensions<L>,
+    scene: &Scene,
+    unit: &str,
+    bundled: Option<(Real, Vec<KindParams>)>,
+) -> Result<String, CliError> {
     let prepared = tessera_scene::prepare_with::<D, L>(scene, extensions)?;
     crate::memory::scene_fits(prepared.plan.particle_count, scene.numerics.resolution)?;
     let (mut sim, plan) = prepared.build()?;
@@ -73,6 +115,14 @@ fn report<const D: usize, L: SceneLaw>(extensions: &Extensions<L>, scene: &Scene
     let _ = writeln!(out, "rules: {}", if rules.is_empty() { "none".into() } else { rules.join("; ") });
     let dt = sim.dt();
     let _ = writeln!(out, "critical dt: {:.4e} s (set by {})", sim.critical_step().dt, sim.critical_step_source());
+    let mut warnings = Vec::new();
+    if let Some((bundled_dt, bundled_kinds)) = &bundled {
+        let ours: Vec<(KindParams, usize)> =
+            sim.kinds().iter().map(|(id, k)| (k.clone(), counts[id.index()])).collect();
+        let differences = kind_differences(&ours, bundled_kinds);
+        let source = sim.critical_step_source();
+        warnings.extend(traps::small_step(sim.critical_step().dt, &source, *bundled_dt, &differences));
+    }
     let adaptive = if scene.numerics.time_step.adaptive {
         " (adaptive: chosen again at every neighbour-list rebuild; on the round cell 1.3% shorter than the automatic step, docs/accuracy.md)"
     } else {
@@ -109,6 +159,27 @@ fn report<const D: usize, L: SceneLaw>(extensions: &Extensions<L>, scene: &Scene
     let entries = sim.neighbour_entries();
     let n = plan.particle_count.max(1);
     let _ = writeln!(out, "neighbour entries: {entries} ({:.1} per particle)", entries as f64 / n as f64);
+    warnings.extend(traps::many_steps(total, simulated));
+    warnings.extend(traps::no_neighbours(entries, plan.particle_count));
+    let mut speeds: Vec<(String, Real)> = Vec::new();
+    for (i, phase) in plan.phases.iter().enumerate() {
+        for (w, v) in &phase.wall_velocities {
+            speeds.push((format!("protocol[{i}].walls.{}", plan.wall_names[*w]), v.norm()));
+        }
+    }
+    for (w, wall) in sim.walls().iter().enumerate() {
+        speeds.push((format!("walls[{w}].velocity"), wall.velocity.norm()));
+    }
+    warnings.extend(traps::implausible_speeds(&speeds, unit));
+    let positions: Vec<_> = sim.particles().into_iter().map(|p| p.position).collect();
+    let extent = (0..D)
+        .map(|i| {
+            let (lo, hi) =
+                positions.iter().fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), p| (lo.min(p[i]), hi.max(p[i])));
+            hi - lo
+        })
+        .fold(0.0, Real::max);
+    warnings.extend(traps::implausible_extent(extent, plan.particle_count, unit));
     let free = sim.drag_ties().iter().filter(|(_, t)| *t == Tie::Free).count();
     let _ = writeln!(
         out,
@@ -119,6 +190,9 @@ fn report<const D: usize, L: SceneLaw>(extensions: &Extensions<L>, scene: &Scene
     let bytes = plan.particle_count * (16 * D * 8 + 64) + entries * 4 + plan.particle_count * 160;
     let _ = writeln!(out, "memory estimate: {:.1} MiB", bytes as f64 / (1024.0 * 1024.0));
     let _ = writeln!(out, "{}", wall_time_line(&mut sim, total));
+    for warning in warnings {
+        let _ = writeln!(out, "{warning}");
+    }
     Ok(out)
 }
 

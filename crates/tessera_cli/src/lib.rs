@@ -22,6 +22,7 @@ mod run;
 mod scene_io;
 mod shell;
 mod sweep;
+mod traps;
 
 pub use bench::{BenchOptions, BenchReport, bench};
 pub use command::Tessera;
