@@ -2,7 +2,8 @@
 # Tessera against LAMMPS on the benchmark kit's workloads, side by side in one
 # run on this machine: for each row, the kit's LAMMPS driver and `tessera bench`
 # run the same workload, N, steps and core count, one after the other; the
-# table gives both particle-step rates and their ratio.
+# table gives both particle-step rates and their ratio. A second table gives
+# the bundled tissue (`tessera bench epithelium`) beside W1 at its size.
 #
 #   bash crates/tessera_bench/vs_lammps.sh            # N = 1e4 and 1e5, 1 and 2 cores
 #   SIZES="10000" bash crates/tessera_bench/vs_lammps.sh
@@ -43,4 +44,20 @@ for w in hertz-short hertz-short-table long-attraction; do
       echo "| $w | $n | $s | $t | $lammps | $ours | $ratio |"
     done
   done
+done
+
+# the tissue beside the kit's W1 at its size, from the same run: what a
+# particle-step of the bundled layer costs against the benchmark's
+echo
+echo "| Tessera workload | N | steps | cores | particle-steps/s | simulated s per wall s | tissue / W1 |"
+echo "|---|---|---|---|---|---|---|"
+tissue_n=15180
+for t in $threads; do
+  tissue=$("$tessera" bench epithelium --steps 400 --threads "$t")
+  w1=$("$tessera" bench hertz-short --n "$tissue_n" --steps 400 --threads "$t" | rate)
+  ours=$(echo "$tissue" | rate)
+  simulated=$(echo "$tissue" | sed -n 's/.*sim_seconds_per_s=\([0-9.e+-]*\).*/\1/p')
+  ratio=$(python3 -c "print(f'{$ours / $w1:.2f}')")
+  echo "| epithelium (Fig 10a, compression) | $tissue_n | 400 | $t | $ours | $simulated | $ratio |"
+  echo "| hertz-short (W1) | $tissue_n | 400 | $t | $w1 | | |"
 done

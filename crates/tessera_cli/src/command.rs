@@ -326,10 +326,12 @@ enum Command {
         #[arg(long, default_value_t = 1000)]
         width: u32,
     },
-    /// Time a peer workload of the benchmark kit through the engine (the
-    /// last line: `particle_steps_per_s=<x> pair_evals_per_s=<y>`).
+    /// Time a peer workload of the benchmark kit, or the bundled tissue,
+    /// through the engine (the last line: `particle_steps_per_s=<x>
+    /// pair_evals_per_s=<y>`).
     Bench {
-        /// `hertz-short` (W1; `hertz-short-table` is the same law) or `long-attraction` (W2).
+        /// `hertz-short` (W1; `hertz-short-table` is the same law), `long-attraction` (W2),
+        /// or `epithelium` (the Fig 10a layer's compression phase, 15,180 particles; --n is ignored).
         workload: String,
         /// Particles (even).
         #[arg(long, default_value_t = 10_000)]

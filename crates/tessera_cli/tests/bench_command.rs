@@ -35,6 +35,24 @@ fn the_state_digest_is_the_same_on_one_thread_and_two_and_tells_runs_apart() {
     assert!(one.lines()[1].contains(&format!("state_digest={:016x}", one.digest)), "{}", one.lines()[1]);
 }
 
+/// The bundled Fig 10a layer in its compression phase: its 15,180 particles
+/// as built, about 10.5 listed neighbours each, the kit's last line, its
+/// simulated time, and the same bits on one thread and two.
+#[test]
+fn the_bundled_tissue_is_a_workload_of_its_own() {
+    let tissue = |threads| bench(&BenchOptions { workload: "epithelium".into(), n: 0, steps: 5, threads }).unwrap();
+    let (one, two) = (tissue(1), tissue(2));
+    assert_eq!(one.n, 15_180);
+    assert!((one.listed - 10.5).abs() < 0.5, "{}", one.listed);
+    assert_eq!(one.digest, two.digest, "the same numbers on any thread count");
+    let lines = one.lines();
+    assert!(lines[2].starts_with("particle_steps_per_s=") && lines[2].contains(" pair_evals_per_s="), "{}", lines[2]);
+    // five steps at masses x100 of the layer's step, 1.6e-3 s (tessera check)
+    let simulated = one.simulated.unwrap();
+    assert!((simulated / 5.0 - 1.6e-3).abs() < 0.1e-3, "{simulated}");
+    assert!(lines[1].contains(" sim_seconds_per_s="), "{}", lines[1]);
+}
+
 #[test]
 fn bad_workloads_and_sizes_are_bad_input() {
     for (w, n, names) in [("hertz-long", 1000, "WORKLOAD"), ("hertz-short", 1001, "--n"), ("hertz-short", 0, "--n")] {

@@ -1,7 +1,10 @@
 //! `tessera bench`: a peer workload through the same engine path as `tessera
 //! run` (the ECS world, the step schedule, pack, neighbours, forces,
 //! integration and writeback), timed, with the benchmark kit's last line:
-//! `particle_steps_per_s=<x> pair_evals_per_s=<y>`.
+//! `particle_steps_per_s=<x> pair_evals_per_s=<y>`. The kit's workloads
+//! live here; the bundled tissue (`epithelium`) in [`tissue`].
+
+mod tissue;
 
 use std::time::Instant;
 
@@ -16,9 +19,10 @@ use crate::CliError;
 /// What to run.
 #[derive(Clone, Debug)]
 pub struct BenchOptions {
-    /// The kit's workload name (`hertz-short`, `hertz-short-table`, `long-attraction`).
+    /// The kit's workload name (`hertz-short`, `hertz-short-table`,
+    /// `long-attraction`), or `epithelium` (the bundled Fig 10a layer).
     pub workload: String,
-    /// Particles (even).
+    /// Particles (even; the epithelium has its own).
     pub n: usize,
     /// Timed steps.
     pub steps: u64,
@@ -49,6 +53,9 @@ pub struct BenchReport {
     /// builds, thread counts or versions that give the same digest gave the
     /// same numbers.
     pub digest: u64,
+    /// Simulated seconds over the timed steps, for a tissue (whose step is
+    /// its own); `None` for the kit's workloads.
+    pub simulated: Option<Real>,
 }
 
 impl BenchReport {
@@ -62,7 +69,9 @@ impl BenchReport {
         0.5 * (self.neighbours.0 + self.neighbours.1) * self.n as Real * self.steps as Real / self.loop_time
     }
 
-    /// The lines the command prints; the last is the kit's format.
+    /// The lines the command prints; the last is the kit's format. For a
+    /// tissue the second line adds `sim_seconds_per_s` (simulated seconds
+    /// per wall second), and the neighbours are the listed entries.
     pub fn lines(&self) -> [String; 3] {
         let total: Real = self.stages.iter().map(|(_, t)| t).sum();
         let shares: Vec<String> = self
@@ -77,7 +86,7 @@ impl BenchReport {
                 "loop_time_s={:.6} neighbours_per_particle_start={:.2} neighbours_per_particle_end={:.2} \
                  listed_per_particle={:.2} list_builds={} state_digest={:016x}",
                 self.loop_time, self.neighbours.0, self.neighbours.1, self.listed, self.rebuilds, self.digest
-            ),
+            ) + &self.simulated.map_or(String::new(), |t| format!(" sim_seconds_per_s={:.6e}", t / self.loop_time)),
             format!(
                 "particle_steps_per_s={:.6e} pair_evals_per_s={:.6e}",
                 self.particle_steps_per_s(),
@@ -89,11 +98,15 @@ impl BenchReport {
 
 /// Runs the workload.
 pub fn bench(options: &BenchOptions) -> Result<BenchReport, CliError> {
+    if options.workload == tissue::NAME {
+        return tissue::bench(options);
+    }
     let w = Workload::from_name(&options.workload).ok_or_else(|| {
         CliError::BadInput(format!(
-            "WORKLOAD: {:?} names no workload (known: {})",
+            "WORKLOAD: {:?} names no workload (known: {}, {})",
             options.workload,
-            Workload::NAMES.join(", ")
+            Workload::NAMES.join(", "),
+            tissue::NAME
         ))
     })?;
     if options.n < 2 || !options.n.is_multiple_of(2) {
@@ -137,6 +150,7 @@ pub fn bench(options: &BenchOptions) -> Result<BenchReport, CliError> {
         steps: options.steps,
         stages,
         digest,
+        simulated: None,
     })
 }
 
