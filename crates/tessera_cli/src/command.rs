@@ -139,8 +139,17 @@ impl<L: SceneLaw> Tessera<L> {
 
     /// [`Self::main`] with the given arguments (the first is the program's).
     pub fn main_with(&self, args: impl IntoIterator<Item = impl Into<OsString> + Clone>) -> ExitCode {
+        // the version says which lanes the force pass takes (`.cargo/config.toml`'s
+        // target); clap keeps a command's name and version for the process's life
+        let version: &'static str = Box::leak(
+            format!("{} (force pass: {})", env!("CARGO_PKG_VERSION"), tessera_mechanics::law::lanes_path())
+                .into_boxed_str(),
+        );
+        let name: &'static str = Box::leak(self.program.clone().into_boxed_str());
         let parsed = Cli::command()
+            .name(name)
             .bin_name(self.program.clone())
+            .version(version)
             .try_get_matches_from(args)
             .and_then(|matches| Cli::from_arg_matches(&matches));
         let cli = match parsed {

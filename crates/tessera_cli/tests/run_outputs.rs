@@ -249,6 +249,15 @@ fn tessera(args: &[&str]) -> std::process::Output {
 }
 
 #[test]
+fn the_version_says_which_lanes_the_force_pass_takes() {
+    let out = tessera(&["--version"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0));
+    // the workspace builds for x86-64-v3 (.cargo/config.toml)
+    assert!(text.starts_with("tessera 0.1.0 (force pass: AVX2 lanes"), "{text}");
+}
+
+#[test]
 fn binary_exit_codes_and_messages() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = write_scene(tmp.path(), "small.json", SMALL_SCENE);

@@ -22,6 +22,24 @@ pub use wide::f64x4 as Lanes;
 /// `.cargo/config.toml`) on a processor that has it, the [`Lanes`] run as two
 /// SSE2 halves. The results are the same bits either way; only speed differs.
 pub fn unused_lanes_note() -> Option<&'static str> {
+    unused_lanes()
+}
+
+/// The force pass's lanes as this build compiled them, as `tessera
+/// --version` says it.
+///
+/// ```
+/// assert!(tessera_mechanics::law::lanes_path().contains("lanes"));
+/// ```
+pub fn lanes_path() -> &'static str {
+    if cfg!(target_feature = "avx2") {
+        "AVX2 lanes, four pairs at a time"
+    } else {
+        "SSE2 lanes, four pairs as two halves"
+    }
+}
+
+fn unused_lanes() -> Option<&'static str> {
     #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
     if std::arch::is_x86_feature_detected!("avx2") {
         return Some(
