@@ -248,13 +248,8 @@ mod log {
     /// Installs the log once for the process: `RUST_LOG`'s events (default
     /// `warn`) and progress, without colour codes.
     pub fn install() {
-        let mut filter = tracing_subscriber::EnvFilter::try_from_default_env()
-            .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
-        if let Ok(directive) = "tessera::progress=info".parse() {
-            filter = filter.add_directive(directive);
-        }
         let _ = tracing_subscriber::fmt()
-            .with_env_filter(filter)
+            .with_env_filter(tessera_cli::Progress::log_filter(true))
             .with_ansi(false)
             .with_writer(PythonStderr::default)
             .try_init();

@@ -244,13 +244,7 @@ impl LogOptions {
     /// quiet, progress; colour codes only on a terminal. A log already
     /// installed (a host program's) is kept.
     fn init(&self) {
-        let mut filter = tracing_subscriber::EnvFilter::try_from_default_env()
-            .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
-        if !self.quiet
-            && let Ok(directive) = "tessera::progress=info".parse()
-        {
-            filter = filter.add_directive(directive);
-        }
+        let filter = Progress::log_filter(!self.quiet);
         let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
         let builder = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr);
         let _ = match self.log_format {

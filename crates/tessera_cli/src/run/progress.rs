@@ -26,6 +26,22 @@ pub enum Progress {
 }
 
 impl Progress {
+    /// The log filter a host installs: `RUST_LOG`'s directives (default
+    /// `warn`) and, when `progress` is true, this module's lines.
+    ///
+    /// ```
+    /// let filter = tessera_cli::Progress::log_filter(true);
+    /// assert!(filter.to_string().contains("tessera::progress=info"));
+    /// ```
+    pub fn log_filter(progress: bool) -> tracing_subscriber::EnvFilter {
+        let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+            .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+        match "tessera::progress=info".parse() {
+            Ok(directive) if progress => filter.add_directive(directive),
+            _ => filter,
+        }
+    }
+
     /// The interval of [`Progress::Lines`] unless one is asked for.
     pub const DEFAULT_EVERY: Duration = Duration::from_secs(30);
 
