@@ -6,7 +6,7 @@ use std::collections::BTreeSet;
 
 use tessera_core::{ParticleId, Real, Vector};
 use tessera_mechanics::{PairLaw, anchoring::Tie};
-use tessera_scene::Plan;
+use tessera_scene::{CompressionStop, Plan};
 use tessera_sim::Sim;
 
 use super::outputs::Outputs;
@@ -79,6 +79,16 @@ pub(super) fn wall_infos<const D: usize, L: PairLaw>(sim: &Sim<D, L>, plan: &Pla
 pub(super) fn travel<const D: usize, L: PairLaw>(sim: &Sim<D, L>, info: &WallInfo<D>, index: usize) -> Real {
     let w = &sim.walls()[index];
     (w.origin + w.velocity * sim.clock().time - info.start).dot(&info.normal)
+}
+
+/// Strain a compression has reached: the moving wall's travel over the
+/// compression's reference length.
+pub(super) fn compression_strain<const D: usize, L: PairLaw>(
+    sim: &Sim<D, L>,
+    walls: &[WallInfo<D>],
+    compression: &CompressionStop,
+) -> Real {
+    travel(sim, &walls[compression.wall], compression.wall) / compression.reference_length
 }
 
 pub(super) fn num(v: f64) -> String {

@@ -30,7 +30,7 @@ use tessera_scene::{Interval, Plan, Scene, SceneLaw};
 use tessera_sim::{Sim, SimError};
 
 use checkpoint::{CHECKPOINT_FILE, Checkpoint, scene_digest};
-use measure::{FreeWatch, WallInfo, cells_header, measure, travel, wall_infos};
+use measure::{FreeWatch, WallInfo, cells_header, compression_strain, measure, travel, wall_infos};
 use outputs::{Outputs, write_force_plots, write_frame, write_picture};
 pub use progress::Progress;
 use progress::{Position, Reporter};
@@ -251,9 +251,7 @@ fn drive<const D: usize, L: PairLaw>(
         }
         resumed_mid_phase = false;
         sim.set_phase(&phase.name);
-        let strain = |sim: &Sim<D, L>| {
-            phase.stop.compression.as_ref().map(|c| travel(sim, &walls[c.wall], c.wall) / c.reference_length)
-        };
+        let strain = |sim: &Sim<D, L>| phase.stop.compression.as_ref().map(|c| compression_strain(sim, walls, c));
         let clock = sim.clock();
         reporter.phase_starts(&Position {
             phase: &phase.name,
@@ -337,7 +335,7 @@ fn drive<const D: usize, L: PairLaw>(
         };
         let clock = sim.clock();
         if let Some(c) = phase.stop.compression.as_ref().filter(|_| stopped_by == "compression") {
-            let reached = travel(sim, &walls[c.wall], c.wall) / c.reference_length;
+            let reached = compression_strain(sim, walls, c);
             if reached > c.strain * (1.0 + OVERSHOOT) {
                 failure = Some(Failure::Result(format!(
                     "protocol[{phase_index}].stop.compression: phase `{}` ended at strain {reached:.4e}, past its \
@@ -402,7 +400,7 @@ fn drive<const D: usize, L: PairLaw>(
     let final_strain = plan
         .phases
         .get(phase_index.min(plan.phases.len() - 1))
-        .and_then(|p| p.stop.compression.as_ref().map(|c| travel(sim, &walls[c.wall], c.wall) / c.reference_length));
+        .and_then(|p| p.stop.compression.as_ref().map(|c| compression_strain(sim, walls, c)));
     write_picture(sim, plan, &dir.join("final.png"), final_strain)?;
     write_force_plots(&out, dir)?;
     out.flush()?;
