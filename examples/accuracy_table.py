@@ -25,7 +25,8 @@ from vtk.util.numpy_support import vtk_to_numpy
 
 
 def last_frame(run_dir):
-    sets = list(ET.parse(run_dir / "frames.pvd").getroot().iter("DataSet"))
+    # part 0 holds the particles, part 1 the walls
+    sets = [d for d in ET.parse(run_dir / "frames.pvd").getroot().iter("DataSet") if d.get("part", "0") == "0"]
     reader = vtk.vtkXMLPolyDataReader()
     reader.SetFileName(str(run_dir / sets[-1].get("file")))
     reader.Update()

@@ -48,7 +48,8 @@ WINDOW = 0.05
 
 def frame_near(run, time):
     """The frame nearest to `time` (the last frame when `time` is None)."""
-    sets = list(ET.parse(run / "frames.pvd").getroot().iter("DataSet"))
+    # part 0 holds the particles, part 1 the walls
+    sets = [d for d in ET.parse(run / "frames.pvd").getroot().iter("DataSet") if d.get("part", "0") == "0"]
     chosen = sets[-1] if time is None else min(sets, key=lambda d: abs(float(d.get("timestep")) - time))
     reader = vtk.vtkXMLPolyDataReader()
     reader.SetFileName(str(run / chosen.get("file")))
