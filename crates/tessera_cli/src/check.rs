@@ -148,6 +148,9 @@ fn report<const D: usize, L: SceneLaw>(
         if let Some(safety) = p.safety.filter(|&s| Some(s) != scene_safety) {
             own.push(format!("safety {safety}"));
         }
+        if p.integrator != sim.integrator() {
+            own.push(format!("integrator {}", p.integrator.name()));
+        }
         let masses = if own.is_empty() { String::new() } else { format!(" ({}, dt {phase_dt:.4e} s)", own.join(", ")) };
         let _ = writeln!(out, "  phase `{}`: about {shown} steps{masses}", p.name);
     }

@@ -178,6 +178,23 @@ fn a_run_interrupted_in_a_phase_of_its_own_safety_resumes_as_the_uninterrupted_r
     assert!((short / plain - 0.2).abs() <= 4.0 * f64::EPSILON, "{short} against {plain}");
 }
 
+/// The first phase runs under the implicit drag and is interrupted in its
+/// middle: the resumed run keeps the scheme and its step, and the second
+/// phase returns to the paper's Verlet. The drag bounds the lagged scheme's
+/// step (this lattice: `2 m / beta` per body and its contacts) and not the
+/// implicit one's, whose step is the stiffness's alone and so longer.
+#[test]
+fn a_run_interrupted_in_a_phase_of_its_own_integrator_resumes_as_the_uninterrupted_run() {
+    let summary = resumes_as_the_uninterrupted_run(&["protocol[0].integrator=\"implicit_drag\""]);
+    let phases = summary["phases"].as_array().unwrap();
+    assert_eq!(
+        (phases[0]["integrator"].as_str(), phases[1]["integrator"].as_str()),
+        (Some("implicit_drag"), Some("paper_verlet"))
+    );
+    let (implicit, lagged) = (phases[0]["dt_s"].as_f64().unwrap(), phases[1]["dt_s"].as_f64().unwrap());
+    assert!(implicit > lagged, "{implicit} against {lagged}");
+}
+
 /// Runs the small scene with `sets` whole, and again interrupted at its
 /// first checkpoint and resumed; asserts the two agree, and returns the
 /// whole run's summary.

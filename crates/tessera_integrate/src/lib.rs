@@ -9,6 +9,9 @@
 //! * [`Integrator::VelocityVerlet`]: kick-drift-kick with a half kick at the start,
 //!   velocity-dependent forces evaluated with the half-step velocity (the
 //!   LAMMPS `fix nve` + `fix viscous` order).
+//! * [`Integrator::ImplicitDrag`]: the paper's Verlet with the drag at the new
+//!   velocity (point-implicit, the neighbours' mean velocity still one step
+//!   behind), so that only the stiffness bounds the step.
 //! * [`Integrator::Overdamped`]: first order, `(gamma + beta) v = F + beta * mean
 //!   neighbour velocity`, which needs an absolute medium drag gamma.
 //!

@@ -15,6 +15,15 @@ pub enum Integrator {
     PaperVerlet,
     /// Velocity Verlet (kick-drift-kick), drag on the half-step velocity.
     VelocityVerlet,
+    /// The paper's Verlet with the drag on the new velocity: eq 10's kick
+    /// `m (v' - v) / dt = F + beta (mean - v') - gamma v'`, solved for `v'`,
+    /// with the neighbours' mean velocity one step behind as in
+    /// [`Self::PaperVerlet`]. The drag then bounds no step: only the
+    /// stiffness does (`omega dt < 2`), where the lagged drag of
+    /// [`Self::PaperVerlet`] also asks `dt < 2 m / (beta + gamma)` per body.
+    /// A numerical choice for drag-dominated scenes, not a reading of the
+    /// paper: the equations of motion are the same.
+    ImplicitDrag,
     /// First-order overdamped dynamics; requires a medium drag on every mobile kind.
     Overdamped,
 }
@@ -23,6 +32,22 @@ impl Integrator {
     /// Whether the scheme is first order in time.
     pub fn is_overdamped(self) -> bool {
         matches!(self, Self::Overdamped)
+    }
+
+    /// The scheme's name in a scene (`numerics.integrator`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::PaperVerlet => "paper_verlet",
+            Self::VelocityVerlet => "velocity_verlet",
+            Self::ImplicitDrag => "implicit_drag",
+            Self::Overdamped => "overdamped",
+        }
+    }
+
+    /// Whether the drag acts at the particle's velocity at the end of the
+    /// step rather than at its start.
+    pub fn drags_at_end(self) -> bool {
+        matches!(self, Self::ImplicitDrag | Self::Overdamped)
     }
 }
 
@@ -121,6 +146,7 @@ pub fn advance<const D: usize, G: GatheredForces<D>>(
         Integrator::PaperVerlet => inputs.run::<FullKick, G>(forces, state),
         Integrator::VelocityVerlet if inputs.first_step => inputs.run::<HalfKicks<true>, G>(forces, state),
         Integrator::VelocityVerlet => inputs.run::<HalfKicks<false>, G>(forces, state),
+        Integrator::ImplicitDrag => inputs.run::<ImplicitKick, G>(forces, state),
         Integrator::Overdamped => inputs.run::<Overdamped, G>(forces, state),
     }
 }
@@ -167,6 +193,28 @@ impl Scheme for FullKick {
     ) -> Vector<D> {
         let drag = drag_at(mean, m, &v);
         v + (pair + drag) * m.inverse_mass * dt
+    }
+}
+
+/// [`Integrator::ImplicitDrag`]: one whole kick with the pair force at the
+/// start and the drag at the new velocity, `v' = (v + (F + beta mean) dt / m)
+/// / (1 + (beta + gamma) dt / m)` (beta only with drag neighbours).
+struct ImplicitKick;
+
+impl Scheme for ImplicitKick {
+    #[inline]
+    fn kick<const D: usize>(
+        pair: Vector<D>,
+        mean: Option<Vector<D>>,
+        m: &KindMotion,
+        v: Vector<D>,
+        dt: Real,
+    ) -> Vector<D> {
+        let rate = m.inverse_mass * dt;
+        match mean {
+            Some(mean) => (v + (pair + mean * m.drag) * rate) / (1.0 + (m.drag + m.medium_drag) * rate),
+            None => (v + pair * rate) / (1.0 + m.medium_drag * rate),
+        }
     }
 }
 
@@ -264,7 +312,7 @@ impl<const D: usize> StepInputs<'_, D> {
 /// (relative and medium; the relative drag alone on a particle that does
 /// not move), N. `start` and `end` are the particle's integrator velocity at
 /// the start and at the end of the step (the drag acts at the end in the
-/// overdamped scheme, at the start in the others), and `inputs` and
+/// overdamped and implicit-drag schemes, at the start in the others), and `inputs` and
 /// `forces` are those the step read. The step stores neither force, so a
 /// scene that reads none pays for none.
 ///
@@ -298,7 +346,7 @@ pub fn step_forces<const D: usize, G: GatheredForces<D>>(
     let mean = forces.neighbour_mean_velocity(i);
     let drag = if !m.mobile {
         relative_drag(mean, m, &start)
-    } else if inputs.integrator.is_overdamped() {
+    } else if inputs.integrator.drags_at_end() {
         drag_at(mean, m, &end)
     } else {
         drag_at(mean, m, &start)
@@ -352,6 +400,15 @@ mod tests {
     }
 
     #[test]
+    fn each_scheme_is_named_as_a_scene_names_it() {
+        for integrator in
+            [Integrator::PaperVerlet, Integrator::VelocityVerlet, Integrator::ImplicitDrag, Integrator::Overdamped]
+        {
+            assert_eq!(serde_json::to_string(&integrator).unwrap(), format!("\"{}\"", integrator.name()));
+        }
+    }
+
+    #[test]
     fn schemes_take_their_documented_first_step() {
         // a = (F - gamma v) / m = (4 - 2) / 2 = 1
         let (x, v) = one_step(Integrator::PaperVerlet, true, 4.0);
@@ -361,6 +418,58 @@ mod tests {
         // overdamped: v = F / gamma = 4
         let (x, v) = one_step(Integrator::Overdamped, true, 4.0);
         assert!((v - 4.0).abs() < 1e-15 && (x - 1.4).abs() < 1e-15);
+        // implicit drag: v' = (2 + 4 * 0.05) / (1 + 0.05) = 2.2 / 1.05
+        let (x, v) = one_step(Integrator::ImplicitDrag, true, 4.0);
+        assert!((v - 2.2 / 1.05).abs() < 1e-15 && (x - (1.0 + 0.22 / 1.05)).abs() < 1e-15);
+    }
+
+    /// A body on a spring under a drag 100 times critical, at a step 50
+    /// times the lagged drag's limit `2 m / c`: the implicit drag stays stable
+    /// and relaxes it as the overdamped law `x = x0 exp(-k t / c)` does, to
+    /// within the error of Euler's method at `h = k dt / c = 0.0025` over
+    /// the N = 400 steps of one relaxation time (`N h^2 / 2 = 1.25e-3`;
+    /// the inertia, `m / (c dt) = 0.01` of the drag per step, adds far
+    /// less), where the paper's Verlet at that step diverges.
+    #[test]
+    fn implicit_drag_relaxes_a_heavily_damped_spring_at_a_long_step() {
+        let (k, mass) = (1.0, 1.0);
+        let c = 200.0 * (k * mass as Real).sqrt(); // xi = 100
+        let dt = 50.0 * 2.0 * mass / c; // 50 times the lagged limit
+        let motion = [KindMotion { inverse_mass: 1.0 / mass, drag: 0.0, medium_drag: c, mobile: true }];
+        struct Hooke(Real, Real);
+        impl GatheredForces<2> for Hooke {
+            fn pair_force(&self, _: usize) -> Vector<2> {
+                Vector::<2>::new(-self.0 * self.1, 0.0)
+            }
+            fn neighbour_mean_velocity(&self, _: usize) -> Option<Vector<2>> {
+                None
+            }
+        }
+        let relax = |integrator: Integrator| {
+            let (mut x, mut v) = (vec![Vector::<2>::new(1.0, 0.0)], vec![Vector::<2>::zeros()]);
+            let steps = (c / k / dt).round() as usize; // one relaxation time
+            for n in 0..steps {
+                let (mut nx, mut nv) = (vec![Vector::zeros()], vec![Vector::zeros()]);
+                let inputs = StepInputs {
+                    integrator,
+                    dt,
+                    first_step: n == 0,
+                    motion: &motion,
+                    kind: &[0],
+                    radius: &[Real::MAX],
+                    external: &[],
+                    guard: &Guard::default(),
+                };
+                let state = StepState { position: &x, velocity: &v, next_position: &mut nx, next_velocity: &mut nv };
+                advance(&inputs, &Hooke(k, x[0].x), state).ok()?;
+                (x, v) = (nx, nv);
+            }
+            Some(x[0].x)
+        };
+        let implicit = relax(Integrator::ImplicitDrag).unwrap();
+        let exact = (-1.0 as Real).exp();
+        assert!((implicit / exact - 1.0).abs() < 2e-3, "{implicit} against {exact}");
+        assert!(relax(Integrator::PaperVerlet).is_none_or(|x| !x.is_finite() || x.abs() > 1e3));
     }
 
     #[test]
@@ -411,7 +520,9 @@ mod tests {
             }
         }
         let (dt, start) = (0.1, Vector::<2>::new(2.0, 1.0));
-        for integrator in [Integrator::PaperVerlet, Integrator::VelocityVerlet, Integrator::Overdamped] {
+        for integrator in
+            [Integrator::PaperVerlet, Integrator::VelocityVerlet, Integrator::ImplicitDrag, Integrator::Overdamped]
+        {
             for first_step in [true, false] {
                 let inputs = StepInputs {
                     integrator,

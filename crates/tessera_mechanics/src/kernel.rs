@@ -1062,7 +1062,9 @@ mod tests {
             (vec!["C", "N"], alternate.clone(), shorter_n),
             (vec!["C", "N"], alternate, fixed_n),
         ];
-        let motions = [Dynamics::Inertial, Dynamics::Overdamped].into_iter().flat_map(|d| [(d, 0.5), (d, 0.0)]);
+        let motions = [Dynamics::Inertial, Dynamics::InertialImplicitDrag, Dynamics::Overdamped]
+            .into_iter()
+            .flat_map(|d| [(d, 0.5), (d, 0.0)]);
         for ((names, kind, second), (dynamics, relative)) in
             kinds_of.iter().flat_map(|k| motions.clone().map(move |m| (k, m)))
         {

@@ -12,7 +12,9 @@
 //!   Gershgorin bounds on the mass-normalised stiffness and drag matrices, which
 //!   account for many contacts at once.
 //!
-//! The critical step of a simulation is the smaller of the two.
+//! The critical step of a simulation is the smaller of the two. With the drag
+//! taken at the new velocity ([`Dynamics::InertialImplicitDrag`]) the drag
+//! drops out of both: `omega^2 dt^2 < 4`.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -29,8 +31,12 @@ use crate::{
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Dynamics {
-    /// `m a = F`: the Verlet schemes.
+    /// `m a = F`: the Verlet schemes, drag at the velocity a step behind.
     Inertial,
+    /// `m a = F` with the drag at the new velocity (the implicit-drag
+    /// scheme): the drag bounds no step, so the limit is the undamped one,
+    /// `omega dt < 2`.
+    InertialImplicitDrag,
     /// `(gamma + beta) v = F + beta * mean neighbour velocity`: the overdamped scheme.
     Overdamped,
 }
@@ -121,6 +127,7 @@ pub fn pair_critical_step(dynamics: Dynamics, k: Real, i: &KindInertia, j: &Kind
             let zeta = (i.drag + i.medium_drag) * inv(i.mass) + (j.drag + j.medium_drag) * inv(j.mass);
             lagged_damping_limit(omega2, zeta)
         }
+        Dynamics::InertialImplicitDrag => lagged_damping_limit(k * (inv(i.mass) + inv(j.mass)), 0.0),
         Dynamics::Overdamped => {
             let inv_g = |b: &KindInertia| if b.mobile() { 1.0 / (b.drag + b.medium_drag) } else { 0.0 };
             let rate = k * (inv_g(i) + inv_g(j));
@@ -527,7 +534,7 @@ impl<L: PairLaw, const D: usize> PairShares<L, D> for BoundTerms<'_, D> {
 /// The coupling of a mobile body to a mobile partner (see [`Contacts`]).
 fn coupling(dynamics: Dynamics, me: &KindInertia, other: &KindInertia) -> Option<Real> {
     other.mobile().then(|| match dynamics {
-        Dynamics::Inertial => 1.0 / (me.mass * other.mass).sqrt(),
+        Dynamics::Inertial | Dynamics::InertialImplicitDrag => 1.0 / (me.mass * other.mass).sqrt(),
         Dynamics::Overdamped => 1.0 / ((me.drag + me.medium_drag) * (other.drag + other.medium_drag)).sqrt(),
     })
 }
@@ -664,6 +671,9 @@ fn particle_critical_step<L: PairLaw, const D: usize>(
             let zeta = (drag + me.medium_drag) / me.mass + drag / contacts.count.max(1) as Real * contacts.coupling;
             lagged_damping_limit(lambda, zeta)
         }
+        Dynamics::InertialImplicitDrag => {
+            lagged_damping_limit(contacts.stiffness / me.mass + contacts.coupled_stiffness, 0.0)
+        }
         Dynamics::Overdamped => {
             let lambda = contacts.stiffness / (drag + me.medium_drag) + contacts.coupled_stiffness;
             if lambda > 0.0 { 2.0 / lambda } else { Real::INFINITY }
@@ -742,5 +752,16 @@ mod tests {
     fn overdamped_pair_limit_is_g_over_k() {
         let body = KindInertia { mass: 1.0, drag: 0.0, medium_drag: 3.0 };
         assert_eq!(pair_critical_step(Dynamics::Overdamped, 2.0, &body, &body), 1.5);
+    }
+
+    /// With the drag at the new velocity the limit is the undamped `2 / omega`
+    /// at any drag; lagged, a drag far above critical bounds it near `2 m / c`.
+    #[test]
+    fn implicit_drag_pair_limit_ignores_the_drag() {
+        let body = KindInertia { mass: 1.0, drag: 100.0, medium_drag: 0.0 };
+        // omega^2 = k (1/m + 1/m) = 4
+        assert_eq!(pair_critical_step(Dynamics::InertialImplicitDrag, 2.0, &body, &body), 1.0);
+        let lagged = pair_critical_step(Dynamics::Inertial, 2.0, &body, &body);
+        assert!((lagged - 0.01).abs() < 1e-5, "{lagged}");
     }
 }

@@ -627,6 +627,9 @@ pub enum IntegratorName {
     PaperVerlet,
     /// Velocity Verlet.
     VelocityVerlet,
+    /// The paper's Verlet with the drag at the new velocity: only the
+    /// stiffness bounds the step (docs/accuracy.md).
+    ImplicitDrag,
     /// First-order overdamped dynamics (needs a medium drag on every mobile kind).
     Overdamped,
 }
@@ -723,6 +726,13 @@ pub struct Phase {
     /// `numerics.time_step.dt`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub safety: Option<f64>,
+    /// The time-integration scheme during this phase (default
+    /// `numerics.integrator`); the step is chosen again for it as the phase
+    /// starts. For the compression of a drag-dominated tissue under
+    /// `implicit_drag` after a growth under the paper's Verlet
+    /// (`docs/accuracy.md`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub integrator: Option<IntegratorName>,
 }
 
 /// Stop conditions of a phase; at least one is required, the first reached ends it.

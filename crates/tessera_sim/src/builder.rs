@@ -582,18 +582,7 @@ impl<const D: usize, L: PairLaw> SimBuilder<D, L> {
             let slot = &mut present[kind.index()];
             *slot = Some(slot.map_or(r, |old| old.max(r)));
         }
-        if self.integrator.is_overdamped() {
-            for (id, kind) in self.kinds.iter() {
-                if present[id.index()].is_some() && !kind.fixed && kind.medium_drag <= 0.0 {
-                    return Err(ParameterError::new(
-                        format!("kinds.{}.medium_drag", kind.name),
-                        kind.medium_drag,
-                        "must be > 0 for the overdamped integrator (relative drag alone cannot resist a rigid translation)",
-                    )
-                    .into());
-                }
-            }
-        }
+        check_integrator_drag(self.integrator, &self.kinds, |id| present[id.index()].is_some())?;
         let (motion, inertia) = motion_tables(&self.kinds);
         let built_mass = self.kinds.iter().map(|(_, k)| k.mass).collect();
         let drag = self.kinds.iter().any(|(id, k)| present[id.index()].is_some() && k.drag > 0.0);
@@ -732,5 +721,26 @@ pub(crate) fn critical_source_text(kinds: &KindRegistry, ids: &[u64], critical: 
             Some(j) => format!("particle {} and its neighbour {}", ids[*index], ids[*j]),
             None => format!("particle {}", ids[*index]),
         },
+    }
+}
+
+/// The overdamped integrator needs a medium drag on every mobile kind
+/// present: relative drag alone cannot resist a rigid translation. The error
+/// names the first kind without one.
+pub(crate) fn check_integrator_drag(
+    integrator: Integrator,
+    kinds: &KindRegistry,
+    present: impl Fn(KindId) -> bool,
+) -> Result<(), ParameterError> {
+    if !integrator.is_overdamped() {
+        return Ok(());
+    }
+    match kinds.iter().find(|(id, kind)| present(*id) && !kind.fixed && kind.medium_drag <= 0.0) {
+        Some((_, kind)) => Err(ParameterError::new(
+            format!("kinds.{}.medium_drag", kind.name),
+            kind.medium_drag,
+            "must be > 0 for the overdamped integrator (relative drag alone cannot resist a rigid translation)",
+        )),
+        None => Ok(()),
     }
 }

@@ -14,8 +14,11 @@ use bevy_ecs::change_detection::DetectChangesMut;
 use tessera_core::{KindRegistry, PackSlot, ParameterError, Real, Velocity};
 use tessera_mechanics::PairLaw;
 
+use tessera_integrate::Integrator;
+
 use crate::{
     BuildError, Sim,
+    builder::check_integrator_drag,
     resources::{Model, Packed, Settings, motion_tables},
     step_choice::{StepChoice, choose_step_or_keep},
 };
@@ -99,12 +102,21 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         Ok(())
     }
 
-    /// The time step [`Self::set_mass_scale`] would choose for `scale`, s;
-    /// the simulation is left as it was. For estimates of a run's cost.
-    pub fn time_step_at_mass_scale(&mut self, scale: Real) -> Result<Real, BuildError> {
-        let old = self.mass_scale();
+    /// The time step [`Self::set_integrator`] and [`Self::set_mass_scale`]
+    /// would choose together for `integrator` and `scale`, s; the simulation
+    /// is left as it was. For estimates of a run's cost.
+    pub fn time_step_at(&mut self, integrator: Integrator, scale: Real) -> Result<Real, BuildError> {
+        let (old_scale, old_integrator) = (self.mass_scale(), self.integrator());
+        if integrator != old_integrator {
+            let world = self.world_mut();
+            let kinds = &world.resource::<Model<L>>().kinds;
+            let kind = &world.resource::<Packed<D>>().kind;
+            check_integrator_drag(integrator, kinds, |id| kind.contains(&id.0))?;
+        }
+        self.world_mut().resource_mut::<Settings>().integrator = integrator;
         let choice = self.choose_step_at_mass_scale(scale);
-        self.world_mut().resource_mut::<Model<L>>().scale_masses(old)?;
+        self.world_mut().resource_mut::<Settings>().integrator = old_integrator;
+        self.world_mut().resource_mut::<Model<L>>().scale_masses(old_scale)?;
         Ok(choice?.dt)
     }
 
@@ -229,7 +241,7 @@ mod tests {
     fn the_step_at_a_mass_scale_is_told_without_changing_the_simulation() {
         let mut sim = cluster(1.0, TimeStepPolicy::auto(0.5));
         let (dt, before) = (sim.dt(), sim.particles());
-        let heavy = sim.time_step_at_mass_scale(1e4).unwrap();
+        let heavy = sim.time_step_at(sim.integrator(), 1e4).unwrap();
         assert_eq!(heavy, cluster(1e4, TimeStepPolicy::auto(0.5)).dt());
         assert_eq!((sim.dt(), sim.mass_scale()), (dt, 1.0));
         assert_eq!(sim.particles(), before);

@@ -94,7 +94,11 @@ impl Settings {
 
     /// The dynamics class of the scheme.
     pub fn dynamics(&self) -> Dynamics {
-        if self.integrator.is_overdamped() { Dynamics::Overdamped } else { Dynamics::Inertial }
+        match self.integrator {
+            Integrator::PaperVerlet | Integrator::VelocityVerlet => Dynamics::Inertial,
+            Integrator::ImplicitDrag => Dynamics::InertialImplicitDrag,
+            Integrator::Overdamped => Dynamics::Overdamped,
+        }
     }
 }
 

@@ -21,8 +21,10 @@ use serde::{Deserialize, Serialize, de::DeserializeOwned};
 use tessera_core::{CellId, ContactForce, Force, KindId, PackSlot, Particle, ParticleId, Real, Vector};
 use tessera_mechanics::{PairLaw, Wall, WallReaction};
 
+use tessera_integrate::Integrator;
+
 use crate::{
-    builder::ParticleSpec,
+    builder::{ParticleSpec, check_integrator_drag},
     resources::{Clock, Model, Neighbourhood, Packed, Settings, WallSet},
     sim::Sim,
     stages::StepForceModel,
@@ -76,6 +78,11 @@ pub struct SimState<const D: usize> {
     /// saved before the factor could change during a run (the scene's then).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub safety: Option<Real>,
+    /// The time-integration scheme ([`Sim::set_integrator`]); `None` for a
+    /// state saved before the scheme could change during a run (the
+    /// scene's then).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub integrator: Option<Integrator>,
     /// Whether the next step is the run's first (velocity Verlet's half kick).
     pub first_step: bool,
     /// Neighbour-list rebuilds so far.
@@ -344,6 +351,7 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
             dt: settings.dt,
             mass_scale: world.resource::<Model<L>>().mass_scale,
             safety: self.time_step_safety(),
+            integrator: Some(settings.integrator),
             first_step: packed.first_step,
             rebuilds: hood.rebuilds,
             next_id: world.resource::<NextParticleId>().0,
@@ -363,6 +371,11 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
     /// [`SimState::check`] is refused and nothing is replaced.
     pub fn restore_state(&mut self, state: &SimState<D>) -> Result<(), RestoreError> {
         state.check(self.kinds().len(), self.walls())?;
+        if let Some(integrator) = state.integrator {
+            let present = |id: KindId| state.particles.iter().any(|p| p.kind == id.0);
+            check_integrator_drag(integrator, self.kinds(), present)
+                .map_err(|e| invalid("integrator", e.to_string()))?;
+        }
         let track_contact = self.resources().resource::<Settings>().track_contact;
         let world = self.world_mut();
         if let Some(kept) = world.remove_resource::<KeptResources>() {
@@ -422,6 +435,9 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         world.insert_resource(NextParticleId(state.next_id));
         let mut settings = world.resource_mut::<Settings>();
         settings.dt = state.dt;
+        if let Some(integrator) = state.integrator {
+            settings.integrator = integrator;
+        }
         if let Some(step) = state.safety.and_then(|saved| settings.time_step.with_safety(saved)) {
             settings.time_step = step;
         }

@@ -1,9 +1,11 @@
 //! Choosing the time step from the critical-step estimates: once at set-up,
-//! and again whenever the masses or the safety factor change during a run
-//! ([`crate::Sim::set_mass_scale`], [`crate::Sim::set_time_step_safety`]).
+//! and again whenever the masses, the safety factor or the integrator change
+//! during a run ([`crate::Sim::set_mass_scale`],
+//! [`crate::Sim::set_time_step_safety`], [`crate::Sim::set_integrator`]).
 
 use bevy_ecs::world::World;
 use tessera_core::{ParameterError, Real};
+use tessera_integrate::Integrator;
 use tessera_mechanics::{
     CriticalStep, PairLaw,
     timestep::{SceneExtent, pair_type_critical_step},
@@ -11,6 +13,7 @@ use tessera_mechanics::{
 
 use crate::{
     BuildError, Sim, TimeStep,
+    builder::check_integrator_drag,
     resources::{Clock, Model, Neighbourhood, Packed, Settings, WallSet},
     systems,
 };
@@ -125,6 +128,67 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
             world.resource_mut::<Settings>().time_step = old;
         })?;
         world.resource_mut::<Settings>().dt = choice.dt;
+        self.set_critical(choice.critical);
+        Ok(())
+    }
+
+    /// The time-integration scheme.
+    pub fn integrator(&self) -> Integrator {
+        self.resources().resource::<Settings>().integrator
+    }
+
+    /// Sets the time-integration scheme from the next step on, and chooses
+    /// the step again for it (each scheme has its own critical step: the
+    /// drag bounds [`Integrator::PaperVerlet`]'s, not
+    /// [`Integrator::ImplicitDrag`]'s). The velocities are kept; entering
+    /// velocity Verlet starts it with its half kick, as a run does.
+    ///
+    /// The overdamped scheme without a medium drag on a mobile kind present
+    /// is refused with the kind's field named, and the simulation is left as
+    /// it was.
+    ///
+    /// ```
+    /// use tessera_core::{KindRegistry, Vector};
+    /// use tessera_integrate::Integrator;
+    /// use tessera_sim::{ParticleSpec, SimBuilder};
+    /// let kinds = KindRegistry::paper();
+    /// let c = kinds.id("C").unwrap();
+    /// let mut b = SimBuilder::<2>::new().kinds(kinds).threads(1);
+    /// b.add_particle(ParticleSpec::new(c, Vector::<2>::zeros()));
+    /// b.add_particle(ParticleSpec::new(c, Vector::<2>::new(0.45e-6, 0.0)));
+    /// let mut sim = b.build().unwrap();
+    /// let lagged = sim.dt();
+    /// sim.set_integrator(Integrator::ImplicitDrag).unwrap();
+    /// assert!(sim.dt() > lagged, "the drag no longer bounds the step");
+    /// assert!(sim.set_integrator(Integrator::Overdamped).unwrap_err().to_string().contains("medium_drag"));
+    /// assert_eq!(sim.integrator(), Integrator::ImplicitDrag);
+    /// ```
+    pub fn set_integrator(&mut self, integrator: Integrator) -> Result<(), BuildError> {
+        let world = self.world_mut();
+        let old = world.resource::<Settings>().integrator;
+        if integrator == old {
+            return Ok(());
+        }
+        {
+            let present: Vec<bool> = {
+                let kinds = &world.resource::<Model<L>>().kinds;
+                let mut present = vec![false; kinds.len()];
+                for &k in &world.resource::<Packed<D>>().kind {
+                    present[k as usize] = true;
+                }
+                present
+            };
+            check_integrator_drag(integrator, &world.resource::<Model<L>>().kinds, |id| present[id.index()])?;
+        }
+        world.resource_mut::<Settings>().integrator = integrator;
+        let choice = choose_step_or_keep::<L, D>(world).inspect_err(|_| {
+            world.resource_mut::<Settings>().integrator = old;
+        })?;
+        world.resource_mut::<Settings>().dt = choice.dt;
+        let mut packed = world.resource_mut::<Packed<D>>();
+        packed.first_step |= integrator == Integrator::VelocityVerlet;
+        // the last step's drag was taken as the old scheme takes it
+        packed.last_step = crate::resources::LastStep::None;
         self.set_critical(choice.critical);
         Ok(())
     }

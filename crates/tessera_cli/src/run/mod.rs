@@ -238,6 +238,10 @@ fn drive<const D: usize, L: PairLaw>(
             }
             phase_start_step = sim.clock().step;
             phase_start_time = sim.clock().time;
+            if phase.integrator != sim.integrator() {
+                sim.set_integrator(phase.integrator)
+                    .map_err(|e| CliError::BadInput(format!("protocol[{phase_index}].integrator: {e}")))?;
+            }
             if let Some(safety) = phase.safety
                 && Some(safety) != sim.time_step_safety()
             {
@@ -365,6 +369,7 @@ fn drive<const D: usize, L: PairLaw>(
             "stopped_by": stopped_by,
             "mass_scale": sim.mass_scale(),
             "safety": sim.time_step_safety(),
+            "integrator": sim.integrator().name(),
             "dt_s": sim.dt(),
             "metrics": at_end,
         }));

@@ -9,22 +9,24 @@ use tessera_sim::Sim;
 use crate::error::CliError;
 
 /// Each phase's time step: the step chosen at set-up, or the one chosen
-/// for the phase's mass scale (`protocol[i].mass_scale`) and safety factor
-/// (`protocol[i].safety`; the step is that factor times the critical step).
+/// for the phase's integrator (`protocol[i].integrator`), mass scale
+/// (`protocol[i].mass_scale`) and safety factor (`protocol[i].safety`; the
+/// step is that factor times the critical step).
 pub fn phase_time_steps<const D: usize, L: PairLaw>(
     sim: &mut Sim<D, L>,
     plan: &Plan<D>,
 ) -> Result<Vec<Real>, CliError> {
-    let (here, safety_here) = (sim.mass_scale(), sim.time_step_safety());
+    let (here, safety_here, integrator_here) = (sim.mass_scale(), sim.time_step_safety(), sim.integrator());
     plan.phases
         .iter()
         .enumerate()
         .map(|(i, p)| {
-            let at_masses = if p.mass_scale == here {
+            let at_masses = if p.mass_scale == here && p.integrator == integrator_here {
                 sim.dt()
             } else {
-                sim.time_step_at_mass_scale(p.mass_scale)
-                    .map_err(|e| CliError::BadInput(format!("protocol[{i}].mass_scale: {e}")))?
+                let field = if p.integrator == integrator_here { "mass_scale" } else { "integrator" };
+                sim.time_step_at(p.integrator, p.mass_scale)
+                    .map_err(|e| CliError::BadInput(format!("protocol[{i}].{field}: {e}")))?
             };
             Ok(match (p.safety, safety_here) {
                 (Some(phase), Some(now)) if phase != now => at_masses / now * phase,

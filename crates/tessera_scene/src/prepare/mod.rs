@@ -126,11 +126,7 @@ pub fn prepare_with<const D: usize, L: SceneLaw>(
     let matrix = interactions::<L>(scene, &kinds, extensions.pairs())?;
     let unpaired_kinds = matrix.unpaired(&kinds);
     let numerics = &scene.numerics;
-    let integrator = match numerics.integrator {
-        IntegratorName::PaperVerlet => Integrator::PaperVerlet,
-        IntegratorName::VelocityVerlet => Integrator::VelocityVerlet,
-        IntegratorName::Overdamped => Integrator::Overdamped,
-    };
+    let integrator = integrator_named(numerics.integrator);
     let ts = &numerics.time_step;
     let step = match ts.dt {
         Some(dt) if ts.adaptive => {
@@ -289,4 +285,14 @@ pub fn prepare_with<const D: usize, L: SceneLaw>(
         unpaired_kinds,
     };
     Ok(Prepared { builder, plan, pair_origins: matrix.origins })
+}
+
+/// The scheme a scene's `integrator` names.
+pub(crate) fn integrator_named(name: IntegratorName) -> Integrator {
+    match name {
+        IntegratorName::PaperVerlet => Integrator::PaperVerlet,
+        IntegratorName::VelocityVerlet => Integrator::VelocityVerlet,
+        IntegratorName::ImplicitDrag => Integrator::ImplicitDrag,
+        IntegratorName::Overdamped => Integrator::Overdamped,
+    }
 }

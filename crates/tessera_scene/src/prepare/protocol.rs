@@ -3,6 +3,9 @@
 
 use tessera_core::{Real, Vector};
 
+use tessera_integrate::Integrator;
+
+use super::integrator_named;
 use crate::validate::{err, interval, positive, vector};
 use crate::{Outputs, Scene, SceneError, TimeStepEntry};
 
@@ -43,6 +46,9 @@ pub struct PreparedPhase<const D: usize> {
     /// The time step's safety factor during the phase (`protocol[i].safety`,
     /// default `numerics.time_step.safety`); `None` for a fixed step.
     pub safety: Option<Real>,
+    /// The time-integration scheme during the phase
+    /// (`protocol[i].integrator`, default `numerics.integrator`).
+    pub integrator: Integrator,
 }
 
 /// How often an output is written, resolved.
@@ -186,6 +192,7 @@ pub(super) fn phases<const D: usize>(scene: &Scene, walls: &[String]) -> Result<
             wall_velocities,
             mass_scale,
             safety: phase_safety(&format!("{path}.safety"), phase.safety, &scene.numerics.time_step)?,
+            integrator: integrator_named(phase.integrator.unwrap_or(scene.numerics.integrator)),
         });
     }
     Ok(out)
