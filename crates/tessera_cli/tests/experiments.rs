@@ -117,6 +117,49 @@ fn the_plate_force_converges_at_first_order_in_the_mass() {
     }
 }
 
+/// The implicit drag (`numerics.integrator = "implicit_drag"`) on the same
+/// nucleus: the drag no longer bounds the step, so the mass stops being the
+/// cost knob and the step becomes the accuracy knob. At 1e-10 kg the force
+/// converges at first order in the step (safety 0.1 and 0.02: the error
+/// shrinks 5 times), and its limit, F(0.02) - (F(0.1) - F(0.02)) / 4,
+/// lies within case 11's 1% of the paper's Verlet's massless limit (the
+/// lagged runs at 1e-7 and 1e-8 kg, as above). The finer run is within 1%
+/// of that limit itself (0.2-0.4% measured), in under half the steps the
+/// lagged 1e-8 kg run takes for its 0.1-0.2% (docs/accuracy.md measures both
+/// schemes over mass and step).
+#[test]
+fn under_implicit_drag_the_plate_force_converges_in_the_step_to_the_same_limit() {
+    let seeded = "builders[0].cell.seed_fraction=1";
+    let lagged_grid = serde_json::json!([{"path": ["kinds.set.N.mass", "kinds.set.NM.mass"], "label": "mass_kg",
+                                          "values": [[1e-7, 1e-7], [1e-8, 1e-8]]}]);
+    let lagged = nucleus_sweep(&[seeded, "numerics.time_step.safety=0.9"], lagged_grid);
+    let implicit_grid =
+        serde_json::json!([{"path": "numerics.time_step.safety", "label": "safety", "values": [0.1, 0.02]}]);
+    let implicit_sets =
+        [seeded, "numerics.integrator=\"implicit_drag\"", "kinds.set.N.mass=1e-10", "kinds.set.NM.mass=1e-10"];
+    let implicit = nucleus_sweep(&implicit_sets, implicit_grid);
+    let steps = |r: &Row| r["steps"].parse::<f64>().unwrap();
+    assert!(
+        steps(&implicit[1].0) < 0.5 * steps(&lagged[1].0),
+        "{} against {}",
+        implicit[1].0["steps"],
+        lagged[1].0["steps"]
+    );
+    for (s, strain) in [10, 20, 30].into_iter().enumerate() {
+        let (default, light) = (lagged[0].1[s], lagged[1].1[s]);
+        let massless = light - (default - light) / 9.0;
+        let (coarse, fine) = (implicit[0].1[s], implicit[1].1[s]);
+        let shrink = (coarse - massless) / (fine - massless);
+        assert!(
+            (3.0..8.0).contains(&shrink),
+            "at {strain}%: the error shrinks {shrink} times for a step 5 times smaller"
+        );
+        let limit = fine - (coarse - fine) / 4.0;
+        assert!(((limit - massless) / massless).abs() < 0.01, "at {strain}%: {limit} N against {massless} N");
+        assert!(((fine - massless) / massless).abs() < 0.01, "at {strain}%: {fine} N against {massless} N");
+    }
+}
+
 /// Validation case 14 at a tenth of its cost: the paper's cell spreading on
 /// the BM (`examples/spread_cell.json` as `examples/spread_fig4_long.sweep.json`
 /// runs it: masses x100 while it spreads, delta_C = delta_N = 0.5 um) for
