@@ -18,7 +18,6 @@ use tessera_integrate::Integrator;
 
 use crate::{
     BuildError, Sim,
-    builder::check_integrator_drag,
     resources::{Model, Packed, Settings, motion_tables},
     step_choice::{StepChoice, choose_step_or_keep},
 };
@@ -108,10 +107,7 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
     pub fn time_step_at(&mut self, integrator: Integrator, scale: Real) -> Result<Real, BuildError> {
         let (old_scale, old_integrator) = (self.mass_scale(), self.integrator());
         if integrator != old_integrator {
-            let world = self.world_mut();
-            let kinds = &world.resource::<Model<L>>().kinds;
-            let kind = &world.resource::<Packed<D>>().kind;
-            check_integrator_drag(integrator, kinds, |id| kind.contains(&id.0))?;
+            self.check_drag_for(integrator)?;
         }
         self.world_mut().resource_mut::<Settings>().integrator = integrator;
         let choice = self.choose_step_at_mass_scale(scale);

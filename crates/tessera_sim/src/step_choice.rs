@@ -164,22 +164,12 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
     /// assert_eq!(sim.integrator(), Integrator::ImplicitDrag);
     /// ```
     pub fn set_integrator(&mut self, integrator: Integrator) -> Result<(), BuildError> {
-        let world = self.world_mut();
-        let old = world.resource::<Settings>().integrator;
+        let old = self.integrator();
         if integrator == old {
             return Ok(());
         }
-        {
-            let present: Vec<bool> = {
-                let kinds = &world.resource::<Model<L>>().kinds;
-                let mut present = vec![false; kinds.len()];
-                for &k in &world.resource::<Packed<D>>().kind {
-                    present[k as usize] = true;
-                }
-                present
-            };
-            check_integrator_drag(integrator, &world.resource::<Model<L>>().kinds, |id| present[id.index()])?;
-        }
+        self.check_drag_for(integrator)?;
+        let world = self.world_mut();
         world.resource_mut::<Settings>().integrator = integrator;
         let choice = choose_step_or_keep::<L, D>(world).inspect_err(|_| {
             world.resource_mut::<Settings>().integrator = old;
@@ -191,6 +181,18 @@ impl<const D: usize, L: PairLaw> Sim<D, L> {
         packed.last_step = crate::resources::LastStep::None;
         self.set_critical(choice.critical);
         Ok(())
+    }
+
+    /// Refuses `integrator` where a kind present lacks the drag it needs
+    /// (the rule is [`check_integrator_drag`]).
+    pub(crate) fn check_drag_for(&self, integrator: Integrator) -> Result<(), ParameterError> {
+        let world = self.resources();
+        let kinds = &world.resource::<Model<L>>().kinds;
+        let mut present = vec![false; kinds.len()];
+        for &k in &world.resource::<Packed<D>>().kind {
+            present[k as usize] = true;
+        }
+        check_integrator_drag(integrator, kinds, |id| present[id.index()])
     }
 }
 
