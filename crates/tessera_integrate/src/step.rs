@@ -559,4 +559,75 @@ mod tests {
             }
         }
     }
+
+    /// A ring of particles joined by springs `k`, each dragged by eq 11
+    /// towards its two neighbours' mean velocity, in its alternating mode
+    /// (neighbours opposite, the mode of the highest frequency, `2 omega`
+    /// with `omega^2 = k / m`). Under the implicit drag the neighbours' mean
+    /// lags a step, and the mode's amplification matrix has the bound
+    /// `omega dt < 1` (`2 omega dt < 2`) at every drag: the drag taken at
+    /// the new velocity does not lift the stiffness's bound, which is why
+    /// the critical-step estimate of the scheme counts the stiffness alone.
+    /// Just below the bound the mode decays and just above it grows, at
+    /// `beta dt / m` = 1, 10 and 100.
+    #[test]
+    fn implicit_drag_leaves_a_springy_rings_alternating_mode_at_the_stiffness_bound() {
+        const N: usize = 16;
+        struct Ring<'a> {
+            k: Real,
+            x: &'a [Vector<2>],
+            v: &'a [Vector<2>],
+        }
+        impl GatheredForces<2> for Ring<'_> {
+            fn pair_force(&self, i: usize) -> Vector<2> {
+                let (before, after) = (self.x[(i + N - 1) % N], self.x[(i + 1) % N]);
+                (before + after - self.x[i] * 2.0) * self.k
+            }
+            fn neighbour_mean_velocity(&self, i: usize) -> Option<Vector<2>> {
+                Some((self.v[(i + N - 1) % N] + self.v[(i + 1) % N]) * 0.5)
+            }
+        }
+        // the largest displacement after `steps` steps from an alternating
+        // one of 1, or once it passes 1e3
+        let amplitude = |omega_dt: Real, drag_per_step: Real, steps: usize| {
+            let (k, mass, dt) = (1.0, 1.0, omega_dt);
+            let motion = [KindMotion {
+                inverse_mass: 1.0 / mass,
+                drag: drag_per_step * mass / dt,
+                medium_drag: 0.0,
+                mobile: true,
+            }];
+            let mut x: Vec<Vector<2>> =
+                (0..N).map(|i| Vector::<2>::new(if i % 2 == 0 { 1.0 } else { -1.0 }, 0.0)).collect();
+            let mut v = vec![Vector::<2>::zeros(); N];
+            for _ in 0..steps {
+                let (mut nx, mut nv) = (vec![Vector::zeros(); N], vec![Vector::zeros(); N]);
+                let inputs = StepInputs {
+                    integrator: Integrator::ImplicitDrag,
+                    dt,
+                    first_step: false,
+                    motion: &motion,
+                    kind: &[0; N],
+                    radius: &[Real::MAX; N],
+                    external: &[],
+                    guard: &Guard::default(),
+                };
+                let forces = Ring { k, x: &x, v: &v };
+                let state = StepState { position: &x, velocity: &v, next_position: &mut nx, next_velocity: &mut nv };
+                advance(&inputs, &forces, state).unwrap();
+                (x, v) = (nx, nv);
+                if x[0].x.abs() > 1e3 {
+                    break; // grown: stop before it overflows
+                }
+            }
+            x.iter().map(|x| x.x.abs()).fold(0.0, Real::max)
+        };
+        for drag_per_step in [1.0, 10.0, 100.0] {
+            // at 1.02 the growth per step is 1.0008 at the heaviest drag
+            // (eigenvalue of the mode's 2x2 matrix), e^32 over 4e4 steps
+            let (below, above) = (amplitude(0.98, drag_per_step, 40_000), amplitude(1.02, drag_per_step, 40_000));
+            assert!(below < 1.0, "omega dt 0.98, beta dt / m {drag_per_step}: {below}");
+            assert!(above > 100.0, "omega dt 1.02, beta dt / m {drag_per_step}: {above}");
+        }
+    }
 }
