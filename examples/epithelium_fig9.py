@@ -13,6 +13,7 @@ shape rises with k_M^a along every row of the grid and falls with k_BM^a
 along every column.
 """
 import csv
+import json
 import sys
 from pathlib import Path
 
@@ -34,7 +35,8 @@ def main():
         cells = last_frame(sweep / "runs" / r["run"])
         shape = [float(c["height_m"]) / float(c["width_m"]) for c in cells]
         middle = cells[len(cells) // 2]
-        spread = float(middle["time_s"]) - 0.2
+        grow = json.load(open(sweep / "runs" / r["run"] / "scene.resolved.json"))["protocol"][0]["stop"]["time"]
+        spread = float(middle["time_s"]) - grow
         seepage = sum(int(c["seepage"]) for c in cells)
         grid[(k_m, k_bm)] = shape[len(cells) // 2]
         print(f"| {k_m:g} | {k_bm:g} | {spread:.0f} | {shape[len(cells) // 2]:.3f} | {sum(shape) / len(shape):.3f} "

@@ -19,11 +19,14 @@ examples/spread_cell.json (under k alpha they are 1e-17 N and do nothing:
 docs/units.md). delta_M is also the membrane kind's influence radius.
 
 Fig 9 lays three of the same cells on a basement membrane with no side walls and
-lets them spread for 500 s (masses x100 during the spreading, as
-examples/spread_fig4_long.sweep.json does for one cell), with delta_BM = 2 um
-and delta_M = 0.2 um as its caption says, and the membrane_insertion rule
-relaxing the membrane. Its sweep varies k_M^a and k_BM^a over the caption's
-grid.
+lets them spread for 500 s, with delta_BM = 2 um and delta_M = 0.2 um as its
+caption says, under the paper2015 reading. Its cells grow slowly (1e-8 m/s for
+30 s, a hundredth of the Fig 10 scenes' rate), so that the cytoplasm, whose
+contacts relax in about beta / k = 16 s, is not left compressed when growth
+stops; both phases run at masses x100 under the implicit drag. It has no
+membrane_insertion: under paper2015 the membrane holds no tension to relax,
+and the rule adds membrane without bound (docs/experiments/epithelium_fig9.md).
+Its sweep varies k_M^a and k_BM^a over the caption's grid.
 
 In all five scenes the cytoplasm and nucleoplasm reach 0.5 um (Table 1: 2 um),
 the shortest influence radius with which a cell keeps its shape for minutes
@@ -115,7 +118,7 @@ FLOOR = -(RADIUS + 0.2)
 
 # the figures whose scenes use the paper2015 reading (docs/units.md), with
 # their grown particles returned to the kind's radius, as examples/round_cell.json
-UNDER_PAPER2015 = {"10"}
+UNDER_PAPER2015 = {"9", "10"}
 GROWN_TO_KIND_RADIUS = {**GROWTH, "params": {**GROWTH["params"], "end_at_kind_radius": True}}
 PAPER2015 = (
     "The law is the paper2015 reading (F^a only in contact and inside one cell, k alpha; the basement "
@@ -170,29 +173,35 @@ def scene(figure, letter):
 
 FIG9_CELLS = 3
 FIG9_SPREAD = 500.0  # s
+FIG9_GROWTH = 30.0  # s
+FIG9_GROWTH_RATE = 1e-8  # m/s
 
 
 def fig9():
     """Fig 9's layer at the middle of its grid (k_M^a = 5e-10, k_BM^a = 5e-11 N/m)."""
     description = (
-        f"Fig 9: {FIG9_CELLS} of the paper's cells on a basement membrane spread for {FIG9_SPREAD:g} s "
-        "(masses x100 while they spread); delta_BM = 2 um, delta_M = 0.2 um, k_BM^a = 5e-11 N/m and "
-        "k_M^a = 5e-10 N/m (the middle of the caption's grid, examples/epithelium_fig9.sweep.json), both "
-        "adhesions read with micrometre lengths; delta_C = delta_N = 0.5 um. summary.json reports "
+        f"Fig 9: {FIG9_CELLS} of the paper's cells on a basement membrane, grown slowly ({FIG9_GROWTH_RATE:g} m/s "
+        f"for {FIG9_GROWTH:g} s, so that growth leaves no compressed cytoplasm behind) and spread for "
+        f"{FIG9_SPREAD:g} s, both at masses x100 under the implicit drag; delta_BM = 2 um, delta_M = 0.2 um, "
+        "k_BM^a = 5e-11 N/m and k_M^a = 5e-10 N/m (the middle of the caption's grid, "
+        "examples/epithelium_fig9.sweep.json), both adhesions read with micrometre lengths; "
+        "delta_C = delta_N = 0.5 um. No membrane_insertion: under paper2015 the membrane holds no "
+        "tension for it to relax, and it adds membrane without bound. summary.json reports "
         "height_over_width_mean; written by examples/epithelium_scenes.py, see "
         "docs/experiments/epithelium_fig9.md."
         " "
-        + DEPARTURE
+        + PAPER2015
     )
     s = layer("epithelium_fig9", description, 5e-11, 2e-6, 5e-10, 0.2e-6, FIG9_CELLS)
     s["kinds"]["set"].update(SHORT_RANGE)
-    s["rules"] = [GROWTH, {"rule": "membrane_insertion", "params": {}, "every": 100, "phases": ["spread"]}]
+    s["law"] = {"reading": "paper2015"}
+    s["rules"] = [{**GROWN_TO_KIND_RADIUS, "params": {**GROWN_TO_KIND_RADIUS["params"], "rate": FIG9_GROWTH_RATE}}]
     s["protocol"] = [
-        {"name": "grow", "stop": {"time": 0.2}},
-        {"name": "spread", "mass_scale": 100, "stop": {"time": 0.2 + FIG9_SPREAD}},
+        {"name": "grow", "mass_scale": 100, "integrator": "implicit_drag", "stop": {"time": FIG9_GROWTH}},
+        {"name": "spread", "mass_scale": 100, "integrator": "implicit_drag", "stop": {"time": FIG9_SPREAD}},
     ]
     s["outputs"] = {
-        "frames": {"time": 100.0},
+        "frames": {"time": 50.0},
         "metrics": {"time": 10.0},
         "images": {"phase_ends": True, "colour_by": "cell", "width_px": 1600},
     }
