@@ -59,7 +59,9 @@ fn spread(influence_radius: f64, stiffness: f64, out: &Path) -> Vec<[f64; 4]> {
 /// The grid's corners of Fig 4 (`examples/spread_fig4.sweep.json`): delta_BM
 /// 2 and 6 um, k_BM^a 1e-11 and 1e-10 N/m. Measured at 200 s of spreading:
 /// a base of 11.5 um at (2 um, 1e-11), 17.6 um with k_BM^a ten times larger
-/// and 24.4 um with delta_BM three times larger. Each rise must exceed 2 um
+/// and 24.4 um with delta_BM three times larger (the cells grow to 683, 643
+/// and 685 C: the BM's pull, acting during growth, stops it 6% earlier at
+/// the larger k_BM^a, against rises of 53% and 112% in the base). Each rise must exceed 2 um
 /// (seven membrane spacings, a third of the smaller measured rise), and the
 /// influence radius's must exceed the spring constant's, as the caption
 /// says. The cell must hold while it spreads: no particle outside its
