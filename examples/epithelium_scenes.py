@@ -116,9 +116,10 @@ GROWTH = {"rule": "growth_division",
 FLOOR = -(RADIUS + 0.2)
 
 
-# the figures whose scenes use the paper2015 reading (docs/units.md), with
-# their grown particles returned to the kind's radius, as examples/round_cell.json
-UNDER_PAPER2015 = {"9", "10"}
+# the layer figures whose scenes use the paper2015 reading (docs/units.md), with
+# their grown particles returned to the kind's radius, as examples/round_cell.json;
+# the Fig 9 row (fig9 below) uses it too
+UNDER_PAPER2015 = {"10"}
 GROWN_TO_KIND_RADIUS = {**GROWTH, "params": {**GROWTH["params"], "end_at_kind_radius": True}}
 PAPER2015 = (
     "The law is the paper2015 reading (F^a only in contact and inside one cell, k alpha; the basement "
