@@ -61,10 +61,10 @@ fn spread(influence_radius: f64, stiffness: f64, out: &Path) -> Vec<[f64; 4]> {
 /// a base of 11.5 um at (2 um, 1e-11), 17.6 um with k_BM^a ten times larger
 /// and 24.4 um with delta_BM three times larger (the cells grow to 683, 643
 /// and 685 C: the BM's pull, acting during growth, stops it 6% earlier at
-/// the larger k_BM^a, against rises of 53% and 112% in the base). Each rise must exceed 2 um
-/// (seven membrane spacings, a third of the smaller measured rise), and the
-/// influence radius's must exceed the spring constant's, as the caption
-/// says. The cell must hold while it spreads: no particle outside its
+/// the larger k_BM^a, against rises of 53% and 112% in the base). Each rise
+/// must exceed 2 um (seven membrane spacings, a third of the smaller
+/// measured rise), and the influence radius's must exceed the spring
+/// constant's, as the caption says. The cell must hold while it spreads: no particle outside its
 /// membranes, and its area within 3% from 100 s to 200 s (it is 201-206 um^2,
 /// a tenth above the built ring's 177 um^2, once grown).
 #[test]
