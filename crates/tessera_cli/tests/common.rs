@@ -1,10 +1,11 @@
-//! A small valid scene the command tests start from, and readers of what
-//! the commands write.
+//! A small valid scene the command tests start from, a runner of the bundled
+//! scenes, and readers of what the commands write.
 
 use std::path::{Path, PathBuf};
 
 /// Two phases (relax, then a plate compression to 10%) over a jittered 2D
 /// lattice of cytoplasm between two plates: about 2000 steps.
+#[allow(dead_code)] // not every test binary starts from it
 pub const SMALL_SCENE: &str = r#"{
   "version": 1,
   "name": "small",
@@ -43,7 +44,30 @@ pub fn run_options(scene: &Path, out: &Path) -> tessera_cli::RunOptions {
     }
 }
 
+/// Runs the bundled scene `examples/NAME` with `sets` on two threads into
+/// `out`, with no frames, checkpoints or pictures unless `sets` asks for them,
+/// and returns its `summary.json`.
+#[allow(dead_code)] // not every test binary runs the bundled scenes
+pub fn run_example(name: &str, out: &Path, sets: &[&str]) -> serde_json::Value {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(name);
+    let mut options = run_options(&scene, out);
+    let quiet = ["outputs.frames=null", "outputs.checkpoint=null", r#"outputs.images={}"#];
+    options.sets = quiet.iter().chain(sets).map(|s| s.to_string()).collect();
+    tessera_cli::run(&options, &std::sync::atomic::AtomicBool::new(false)).unwrap();
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+/// The columns `names` of every row of a run's `cells.csv`, in file order.
+#[allow(dead_code)] // not every test binary reads cells
+pub fn cell_columns<const N: usize>(out: &Path, names: [&str; N]) -> Vec<[f64; N]> {
+    let mut reader = csv::Reader::from_path(out.join("cells.csv")).unwrap();
+    let header = reader.headers().unwrap().clone();
+    let columns = names.map(|name| header.iter().position(|h| h == name).unwrap());
+    reader.records().map(|r| columns.map(|c| r.as_ref().unwrap()[c].parse().unwrap())).collect()
+}
+
 /// Writes `text` as `name` in `dir`.
+#[allow(dead_code)] // not every test binary writes scenes
 pub fn write_scene(dir: &Path, name: &str, text: &str) -> PathBuf {
     let path = dir.join(name);
     std::fs::write(&path, text).unwrap();

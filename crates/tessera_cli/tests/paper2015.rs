@@ -12,42 +12,13 @@
 //! and the inertial time m/beta at x10 (5e-4 s) is four orders below the
 //! 18 s of the run.
 
-use std::{path::Path, sync::atomic::AtomicBool};
+mod common;
 
-use tessera_cli::{RunOptions, run};
-
-/// Runs the bundled scene `name` with `sets`, on two threads, into `out`.
-fn run_example(name: &str, out: &Path, sets: &[&str]) -> serde_json::Value {
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(name);
-    let mut all = vec!["outputs.frames=null", "outputs.checkpoint=null", r#"outputs.images={}"#];
-    all.extend_from_slice(sets);
-    let options = RunOptions {
-        scene: Some(scene),
-        out: out.to_path_buf(),
-        threads: 2,
-        seed: None,
-        sets: all.into_iter().map(String::from).collect(),
-        resume: None,
-        progress: tessera_cli::Progress::Quiet,
-        label: None,
-    };
-    run(&options, &AtomicBool::new(false)).unwrap();
-    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
-}
+use common::{cell_columns, run_example};
 
 /// `cells.csv`'s rows of the one cell, one per frame: (time s, area m^2, seepage).
-fn cell_rows(out: &Path) -> Vec<(f64, f64, f64)> {
-    let text = std::fs::read_to_string(out.join("cells.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
-    let (t, area, seepage) = (col("time_s"), col("area_m2"), col("seepage"));
-    lines
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
-            (v[t], v[area], v[seepage])
-        })
-        .collect()
+fn cell_rows(out: &std::path::Path) -> Vec<(f64, f64, f64)> {
+    cell_columns(out, ["time_s", "area_m2", "seepage"]).into_iter().map(|[t, a, s]| (t, a, s)).collect()
 }
 
 /// Runs the bundled scene `name` with `sets`, which hold its cell from 0.2 s

@@ -14,46 +14,27 @@
 //! of each other at masses x1, x10 and x100
 //! (`docs/experiments/epithelium_fig9.md`).
 
-use std::{path::Path, sync::atomic::AtomicBool};
+use std::path::Path;
 
-use tessera_cli::{RunOptions, run};
+mod common;
+
+use common::{cell_columns, run_example};
 
 /// The cell's base on the BM, its areas and its seepage at each frame:
 /// (time s, BM contact m, area m^2, seepage).
 fn spread(influence_radius: f64, stiffness: f64, out: &Path) -> Vec<[f64; 4]> {
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/spread_cell.json");
+    let reach = format!("interactions.pairs[0].influence_radius={influence_radius}");
+    let strength = format!("interactions.pairs[0].attraction_stiffness={stiffness}");
     let sets = [
-        r#"law={"reading":"paper2015"}"#.to_string(),
-        r#"rules=[{"rule":"growth_division","params":{"rate":1e-8,"max_membrane_strain":0.02,"targets":{"C":726,"N":37},"end_at_kind_radius":true},"every":10,"phases":["grow"]}]"#.to_string(),
-        r#"protocol=[{"name":"grow","mass_scale":100,"integrator":"implicit_drag","stop":{"time":30}},{"name":"spread","mass_scale":100,"integrator":"implicit_drag","stop":{"time":200}}]"#.to_string(),
-        r#"outputs.frames={"time":100}"#.to_string(),
-        "outputs.checkpoint=null".to_string(),
-        "outputs.images={}".to_string(),
-        format!("interactions.pairs[0].influence_radius={influence_radius}"),
-        format!("interactions.pairs[0].attraction_stiffness={stiffness}"),
+        r#"law={"reading":"paper2015"}"#,
+        r#"rules=[{"rule":"growth_division","params":{"rate":1e-8,"max_membrane_strain":0.02,"targets":{"C":726,"N":37},"end_at_kind_radius":true},"every":10,"phases":["grow"]}]"#,
+        r#"protocol=[{"name":"grow","mass_scale":100,"integrator":"implicit_drag","stop":{"time":30}},{"name":"spread","mass_scale":100,"integrator":"implicit_drag","stop":{"time":200}}]"#,
+        r#"outputs.frames={"time":100}"#,
+        &reach,
+        &strength,
     ];
-    let options = RunOptions {
-        scene: Some(scene),
-        out: out.to_path_buf(),
-        threads: 2,
-        seed: None,
-        sets: sets.to_vec(),
-        resume: None,
-        progress: tessera_cli::Progress::Quiet,
-        label: None,
-    };
-    run(&options, &AtomicBool::new(false)).unwrap();
-    let text = std::fs::read_to_string(out.join("cells.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
-    let columns = [col("time_s"), col("bm_contact_length_m"), col("area_m2"), col("seepage")];
-    lines
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
-            columns.map(|c| v[c])
-        })
-        .collect()
+    run_example("spread_cell.json", out, &sets);
+    cell_columns(out, ["time_s", "bm_contact_length_m", "area_m2", "seepage"])
 }
 
 /// The grid's corners of Fig 4 (`examples/spread_fig4.sweep.json`): delta_BM
@@ -64,9 +45,10 @@ fn spread(influence_radius: f64, stiffness: f64, out: &Path) -> Vec<[f64; 4]> {
 /// the larger k_BM^a, against rises of 53% and 112% in the base). Each rise
 /// must exceed 2 um (seven membrane spacings, a third of the smaller
 /// measured rise), and the influence radius's must exceed the spring
-/// constant's, as the caption says. The cell must hold while it spreads: no particle outside its
-/// membranes, and its area within 3% from 100 s to 200 s (it is 201-206 um^2,
-/// a tenth above the built ring's 177 um^2, once grown).
+/// constant's, as the caption says. The cell must hold while it spreads:
+/// no particle outside its membranes, and its area within 3% from 100 s to
+/// 200 s (it is 201-206 um^2, a tenth above the built ring's 177 um^2, once
+/// grown).
 #[test]
 fn a_cell_spreads_further_with_more_bm_adhesion_and_most_with_a_longer_reach() {
     let tmp = tempfile::tempdir().unwrap();
